@@ -1,0 +1,114 @@
+//! Formation term u^α (Olfati-Saber Algorithm 1; Shoal's model §3.1, paper Eq. 12 corrected).
+
+use super::{check_positive, check_range, Agent};
+use crate::error::{Error, Result};
+use crate::potentials::PairAction;
+use crate::vector::Vector;
+use serde::{Deserialize, Serialize};
+
+/// `u_i^α = c1α Σ_{j∈N_i} φ_α(‖q_j−q_i‖_σ) n_ij + c2α Σ_{j∈N_i} a_ij (p_j − p_i)`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Formation {
+    /// Gradient gain c1α (1/s² per unit of φ_α), ≥ 0. Raising it stiffens the lattice.
+    pub c1_alpha: f64,
+    /// Velocity-consensus gain c2α (1/s), ≥ 0. Raising it aligns neighbours' velocities faster.
+    pub c2_alpha: f64,
+    /// σ-norm parameter ε, in (0, 1].
+    pub epsilon: f64,
+    /// Lattice spacing d (m), > 0: the distance neighbours settle at.
+    pub d: f64,
+    /// Interaction range r (m), > d: agents closer than r are neighbours.
+    pub r: f64,
+    /// Bump-function knee h, in (0, 1).
+    pub h: f64,
+    /// Action-function a (1/s² per σ-unit), 0 < a ≤ b: attraction strength.
+    pub a: f64,
+    /// Action-function b, ≥ a: repulsion strength.
+    pub b: f64,
+}
+
+impl Formation {
+    pub(crate) fn validate(&self, key: &str) -> Result<()> {
+        check_range(key, "c1_alpha", self.c1_alpha, 0.0, f64::INFINITY)?;
+        check_range(key, "c2_alpha", self.c2_alpha, 0.0, f64::INFINITY)?;
+        check_positive(key, "epsilon", self.epsilon)?;
+        if self.epsilon > 1.0 {
+            return Err(Error::invalid(
+                format!("{key}.epsilon"),
+                self.epsilon,
+                "must be in (0, 1]",
+            ));
+        }
+        check_positive(key, "d", self.d)?;
+        check_positive(key, "r", self.r)?;
+        if self.d >= self.r {
+            return Err(Error::invalid(
+                format!("{key}.d"),
+                self.d,
+                format!(
+                    "the lattice spacing d must be smaller than the interaction range r = {}",
+                    self.r
+                ),
+            ));
+        }
+        if !(self.h > 0.0 && self.h < 1.0) {
+            return Err(Error::invalid(
+                format!("{key}.h"),
+                self.h,
+                "must be in (0, 1)",
+            ));
+        }
+        check_positive(key, "a", self.a)?;
+        check_positive(key, "b", self.b)?;
+        if self.a > self.b {
+            return Err(Error::invalid(
+                format!("{key}.a"),
+                self.a,
+                format!("must satisfy 0 < a ≤ b = {}", self.b),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn prepare(&self) -> PreparedFormation {
+        PreparedFormation {
+            c1: self.c1_alpha,
+            c2: self.c2_alpha,
+            epsilon: self.epsilon,
+            r_squared: self.r * self.r,
+            action: PairAction::new(self.epsilon, self.d, self.r, self.h, self.a, self.b),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct PreparedFormation {
+    pub c1: f64,
+    pub c2: f64,
+    pub epsilon: f64,
+    pub r_squared: f64,
+    pub action: PairAction,
+}
+
+impl PreparedFormation {
+    #[inline]
+    pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let (qi, pi) = (agent.q, agent.p);
+        let mut gradient = Vector::ZERO;
+        let mut consensus = Vector::ZERO;
+        for (qj, pj) in agent.neighbours() {
+            let z = qj - qi;
+            let n2 = z.norm_squared();
+            if n2 >= self.r_squared {
+                continue;
+            }
+            let root = (1.0 + self.epsilon * n2).sqrt();
+            let z_sigma = (root - 1.0) / self.epsilon;
+            let n_ij = z * (1.0 / root);
+            gradient += n_ij * self.action.phi_alpha(z_sigma);
+            consensus += (pj - pi) * self.action.adjacency(z_sigma);
+        }
+        gradient * self.c1 + consensus * self.c2
+    }
+}

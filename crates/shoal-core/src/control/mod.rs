@@ -1,0 +1,338 @@
+//! The control law as data: `u_i = Σ_terms term(i)`, each term a value of [`Term`], evaluated in list order.
+//!
+//! Every term reads the same read-only state, so the terms of all agents can be computed in any order
+//! (and in parallel) before any agent moves; each agent's sum runs in a fixed order, so the result is the
+//! same for any thread count.
+
+mod beta;
+mod formation;
+mod repulsion;
+mod target;
+
+pub use beta::BetaAgents;
+pub use formation::Formation;
+pub use repulsion::{
+    ExponentialRepulsion, GeCuiRepulsion, KhatibRepulsion, PaperLiteralRepulsion, VelocityRepulsion,
+};
+pub use target::{ClassicAttraction, Damping, ExponentialAttraction, GammaAgent};
+
+use crate::error::{Error, Result};
+use crate::neighbors::Neighbours;
+use crate::obstacles::Disc;
+use crate::vector::Vector;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Below this many agents a step runs on one thread: forking costs more than it saves.
+pub const PARALLEL_MIN_AGENTS: usize = 512;
+
+/// One term of the control law. In a world description: `{"type": "formation", "c1_alpha": ..., ...}`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Term {
+    Formation(Formation),
+    ExponentialAttraction(ExponentialAttraction),
+    ClassicAttraction(ClassicAttraction),
+    GammaAgent(GammaAgent),
+    Damping(Damping),
+    ExponentialRepulsion(ExponentialRepulsion),
+    VelocityRepulsion(VelocityRepulsion),
+    KhatibRepulsion(KhatibRepulsion),
+    PaperLiteralRepulsion(PaperLiteralRepulsion),
+    GeCuiRepulsion(GeCuiRepulsion),
+    BetaAgents(BetaAgents),
+}
+
+/// A term with its derived constants computed once.
+#[derive(Clone, Debug)]
+enum Prepared {
+    Formation(formation::PreparedFormation),
+    ExponentialAttraction(target::PreparedAttraction),
+    ClassicAttraction(ClassicAttraction),
+    GammaAgent(GammaAgent),
+    Damping(Damping),
+    ExponentialRepulsion(ExponentialRepulsion),
+    VelocityRepulsion(VelocityRepulsion),
+    KhatibRepulsion(KhatibRepulsion),
+    PaperLiteralRepulsion(PaperLiteralRepulsion),
+    GeCuiRepulsion(GeCuiRepulsion),
+    BetaAgents(beta::PreparedBeta),
+}
+
+impl Term {
+    /// The term's name as written in a world description.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Term::Formation(_) => "formation",
+            Term::ExponentialAttraction(_) => "exponential_attraction",
+            Term::ClassicAttraction(_) => "classic_attraction",
+            Term::GammaAgent(_) => "gamma_agent",
+            Term::Damping(_) => "damping",
+            Term::ExponentialRepulsion(_) => "exponential_repulsion",
+            Term::VelocityRepulsion(_) => "velocity_repulsion",
+            Term::KhatibRepulsion(_) => "khatib_repulsion",
+            Term::PaperLiteralRepulsion(_) => "paper_literal_repulsion",
+            Term::GeCuiRepulsion(_) => "ge_cui_repulsion",
+            Term::BetaAgents(_) => "beta_agents",
+        }
+    }
+
+    fn prepare(&self, key: &str) -> Result<Prepared> {
+        Ok(match self {
+            Term::Formation(t) => {
+                t.validate(key)?;
+                Prepared::Formation(t.prepare())
+            }
+            Term::ExponentialAttraction(t) => {
+                t.validate(key)?;
+                Prepared::ExponentialAttraction(t.prepare())
+            }
+            Term::ClassicAttraction(t) => {
+                t.validate(key)?;
+                Prepared::ClassicAttraction(t.clone())
+            }
+            Term::GammaAgent(t) => {
+                t.validate(key)?;
+                Prepared::GammaAgent(t.clone())
+            }
+            Term::Damping(t) => {
+                t.validate(key)?;
+                Prepared::Damping(t.clone())
+            }
+            Term::ExponentialRepulsion(t) => {
+                t.validate(key)?;
+                Prepared::ExponentialRepulsion(t.clone())
+            }
+            Term::VelocityRepulsion(t) => {
+                t.validate(key)?;
+                Prepared::VelocityRepulsion(t.clone())
+            }
+            Term::KhatibRepulsion(t) => {
+                t.validate(key)?;
+                Prepared::KhatibRepulsion(t.clone())
+            }
+            Term::PaperLiteralRepulsion(t) => {
+                t.validate(key)?;
+                Prepared::PaperLiteralRepulsion(t.clone())
+            }
+            Term::GeCuiRepulsion(t) => {
+                t.validate(key)?;
+                Prepared::GeCuiRepulsion(t.clone())
+            }
+            Term::BetaAgents(t) => {
+                t.validate(key)?;
+                Prepared::BetaAgents(t.prepare())
+            }
+        })
+    }
+}
+
+impl Prepared {
+    #[inline]
+    fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        match self {
+            Prepared::Formation(t) => t.eval(agent),
+            Prepared::ExponentialAttraction(t) => t.eval(agent),
+            Prepared::ClassicAttraction(t) => t.eval(agent),
+            Prepared::GammaAgent(t) => t.eval(agent),
+            Prepared::Damping(t) => t.eval(agent),
+            Prepared::ExponentialRepulsion(t) => t.eval(agent),
+            Prepared::VelocityRepulsion(t) => t.eval(agent),
+            Prepared::KhatibRepulsion(t) => t.eval(agent),
+            Prepared::PaperLiteralRepulsion(t) => t.eval(agent),
+            Prepared::GeCuiRepulsion(t) => t.eval(agent),
+            Prepared::BetaAgents(t) => t.eval(agent),
+        }
+    }
+}
+
+/// What one agent knows when it computes its control: its own state, the target, the obstacles and its
+/// neighbours' states. The centralised engine points into the swarm's arrays; a vehicle running Shoal on
+/// board lists the neighbours it has heard from.
+pub struct Agent<'a, const D: usize> {
+    pub q: Vector<D>,
+    pub p: Vector<D>,
+    pub target: Vector<D>,
+    pub obstacles: &'a [Disc<D>],
+    positions: &'a [Vector<D>],
+    velocities: &'a [Vector<D>],
+    ids: Option<&'a [u32]>,
+}
+
+impl<'a, const D: usize> Agent<'a, D> {
+    /// States of the neighbours, as `(q_j, p_j)`.
+    #[inline]
+    pub fn neighbours(&self) -> impl Iterator<Item = (Vector<D>, Vector<D>)> + '_ {
+        let count = self.ids.map_or(self.positions.len(), <[u32]>::len);
+        (0..count).map(move |k| {
+            let j = self.ids.map_or(k, |ids| ids[k] as usize);
+            (self.positions[j], self.velocities[j])
+        })
+    }
+}
+
+/// A validated control law with the world it acts in (target and obstacles).
+#[derive(Clone, Debug)]
+pub struct Controller<const D: usize> {
+    terms: Vec<Term>,
+    prepared: Vec<Prepared>,
+    target: Vector<D>,
+    obstacles: Vec<Disc<D>>,
+    interaction_range: f64,
+}
+
+impl<const D: usize> Controller<D> {
+    /// Validates every term; error keys read `terms[k].name`.
+    pub fn new(terms: Vec<Term>, target: Vector<D>, obstacles: Vec<Disc<D>>) -> Result<Self> {
+        if !target.is_finite() {
+            return Err(Error::invalid(
+                "target.position",
+                format!("{:?}", target.0),
+                "must be finite",
+            ));
+        }
+        let prepared = terms
+            .iter()
+            .enumerate()
+            .map(|(k, t)| t.prepare(&format!("terms[{k}]")))
+            .collect::<Result<Vec<_>>>()?;
+        let interaction_range = terms
+            .iter()
+            .filter_map(|t| match t {
+                Term::Formation(f) => Some(f.r),
+                _ => None,
+            })
+            .fold(0.0, f64::max);
+        Ok(Controller {
+            terms,
+            prepared,
+            target,
+            obstacles,
+            interaction_range,
+        })
+    }
+
+    pub fn terms(&self) -> &[Term] {
+        &self.terms
+    }
+
+    pub fn target(&self) -> Vector<D> {
+        self.target
+    }
+
+    pub fn obstacles(&self) -> &[Disc<D>] {
+        &self.obstacles
+    }
+
+    /// Largest formation range r (m): the neighbour search radius; 0 without a formation term.
+    pub fn interaction_range(&self) -> f64 {
+        self.interaction_range
+    }
+
+    fn agent<'a>(
+        &'a self,
+        q: Vector<D>,
+        p: Vector<D>,
+        positions: &'a [Vector<D>],
+        velocities: &'a [Vector<D>],
+        ids: Option<&'a [u32]>,
+    ) -> Agent<'a, D> {
+        Agent {
+            q,
+            p,
+            target: self.target,
+            obstacles: &self.obstacles,
+            positions,
+            velocities,
+            ids,
+        }
+    }
+
+    /// Decentralised form: the control of one vehicle from its own state and the states of the neighbours
+    /// it knows (any order; those beyond range r are ignored). Equal to the centralised result when the
+    /// neighbours are listed in increasing index order.
+    pub fn control_one(
+        &self,
+        q: Vector<D>,
+        p: Vector<D>,
+        neighbour_q: &[Vector<D>],
+        neighbour_p: &[Vector<D>],
+    ) -> Vector<D> {
+        let agent = self.agent(q, p, neighbour_q, neighbour_p, None);
+        self.sum_terms(&agent)
+    }
+
+    #[inline]
+    fn sum_terms(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let mut u = Vector::ZERO;
+        for term in &self.prepared {
+            u += term.eval(agent);
+        }
+        u
+    }
+
+    /// Centralised form: `u` (N) for the swarm state `q`, `p` (N), with `neighbours` built for this `q`.
+    pub fn control(
+        &self,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        neighbours: &Neighbours,
+        u: &mut [Vector<D>],
+    ) {
+        let one = |(i, ui): (usize, &mut Vector<D>)| {
+            let agent = self.agent(q[i], p[i], q, p, Some(neighbours.of(i)));
+            *ui = self.sum_terms(&agent);
+        };
+        if q.len() >= PARALLEL_MIN_AGENTS {
+            u.par_iter_mut().enumerate().with_min_len(64).for_each(one);
+        } else {
+            u.iter_mut().enumerate().for_each(one);
+        }
+    }
+
+    /// Each term's contribution apart: `out[k][i]` for term k and agent i. Their sum in term order is `u`.
+    pub fn control_by_term(
+        &self,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        neighbours: &Neighbours,
+    ) -> Vec<Vec<Vector<D>>> {
+        self.prepared
+            .iter()
+            .map(|term| {
+                (0..q.len())
+                    .map(|i| term.eval(&self.agent(q[i], p[i], q, p, Some(neighbours.of(i)))))
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+pub(crate) fn check_positive(key: &str, name: &str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            format!("{key}.{name}"),
+            value,
+            "must be a finite number > 0",
+        ))
+    }
+}
+
+pub(crate) fn check_range(key: &str, name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        let range = if hi.is_infinite() {
+            format!("≥ {lo}")
+        } else {
+            format!("in [{lo}, {hi}]")
+        };
+        Err(Error::invalid(
+            format!("{key}.{name}"),
+            value,
+            format!("must be a finite number {range}"),
+        ))
+    }
+}

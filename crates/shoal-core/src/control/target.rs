@@ -1,0 +1,160 @@
+//! Target terms u^γ: exponential attraction with a conic far field (Shoal's model §3.3), the classic
+//! attraction (paper Eqs. 14–15), Olfati-Saber's γ-agent, and absolute damping.
+
+use super::{check_positive, check_range, Agent};
+use crate::error::Result;
+use crate::potentials::sigma1_vec;
+use crate::vector::Vector;
+use serde::{Deserialize, Serialize};
+
+/// `U_att = λ α_g [1 − exp(−β (ρ_g/L_g)^m)]`, force `f(ρ_g) n_RG`, continued beyond the force peak
+/// ρ* = s*·L_g, s* = ((m−1)/(βm))^{1/m}, by the constant magnitude f* = f(ρ*) when `conic`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ExponentialAttraction {
+    /// Potential scale λ (m²/s²), > 0. Raising it strengthens the pull toward the target.
+    pub lambda: f64,
+    /// Amplitude α_g (dimensionless), > 0.
+    pub alpha_g: f64,
+    /// Exponent coefficient β (dimensionless), > 0.
+    pub beta: f64,
+    /// Shape exponent m, ≥ 1 (m = 2: a smooth well at the target).
+    pub m: f64,
+    /// Length scale L_g (m), > 0: the well's width.
+    pub l_g: f64,
+    /// Constant-magnitude (conic) far field beyond ρ*; without it the pull fades to zero far away.
+    #[serde(default = "yes")]
+    pub conic: bool,
+    /// The paper's printed sign, `U = λ α_g exp(−β (ρ/L_g)^m)`, whose force pushes away from the target.
+    #[serde(default)]
+    pub printed_sign: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl ExponentialAttraction {
+    pub(crate) fn validate(&self, key: &str) -> Result<()> {
+        check_positive(key, "lambda", self.lambda)?;
+        check_positive(key, "alpha_g", self.alpha_g)?;
+        check_positive(key, "beta", self.beta)?;
+        check_range(key, "m", self.m, 1.0, f64::INFINITY)?;
+        check_positive(key, "l_g", self.l_g)
+    }
+
+    /// Well-force magnitude (m/s²) at distance ρ ≥ 0 from the target, without the conic continuation.
+    pub fn well_force(&self, rho: f64) -> f64 {
+        let x = rho / self.l_g;
+        self.lambda * self.alpha_g * self.beta * self.m * x.powf(self.m - 1.0) / self.l_g
+            * (-self.beta * x.powf(self.m)).exp()
+    }
+
+    /// Distance of the force peak ρ* (m).
+    pub fn peak_distance(&self) -> f64 {
+        ((self.m - 1.0) / (self.beta * self.m)).powf(1.0 / self.m) * self.l_g
+    }
+
+    pub(crate) fn prepare(&self) -> PreparedAttraction {
+        let rho_peak = self.peak_distance();
+        PreparedAttraction {
+            spec: self.clone(),
+            rho_peak: if self.conic { rho_peak } else { f64::INFINITY },
+            f_peak: self.well_force(rho_peak),
+            sign: if self.printed_sign { -1.0 } else { 1.0 },
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct PreparedAttraction {
+    spec: ExponentialAttraction,
+    rho_peak: f64,
+    f_peak: f64,
+    sign: f64,
+}
+
+impl PreparedAttraction {
+    #[inline]
+    pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let to_goal = agent.target - agent.q;
+        let rho = to_goal.norm();
+        if rho == 0.0 {
+            return Vector::ZERO;
+        }
+        let f = if rho > self.rho_peak {
+            self.f_peak
+        } else {
+            self.spec.well_force(rho)
+        };
+        to_goal * (self.sign * f / rho)
+    }
+}
+
+/// Classic attraction `U = ξ ρ_g^m`, `F = m ξ ρ_g^{m−1} n_RG` (paper Eqs. 14–15).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ClassicAttraction {
+    /// Target coefficient ξ (m^{2−m}/s²), > 0.
+    pub xi: f64,
+    /// Shape exponent m, ≥ 1.
+    pub m: f64,
+}
+
+impl ClassicAttraction {
+    pub(crate) fn validate(&self, key: &str) -> Result<()> {
+        check_positive(key, "xi", self.xi)?;
+        check_range(key, "m", self.m, 1.0, f64::INFINITY)
+    }
+
+    #[inline]
+    pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let to_goal = agent.target - agent.q;
+        let rho = to_goal.norm();
+        if rho == 0.0 {
+            return Vector::ZERO;
+        }
+        to_goal * (self.m * self.xi * rho.powf(self.m - 1.0) / rho)
+    }
+}
+
+/// Olfati-Saber's γ-agent navigation `u = −c1γ σ1(q_i − g) − c2γ p_i` (static target, p_r = 0).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GammaAgent {
+    /// Position gain c1γ (m/s²), ≥ 0.
+    pub c1_gamma: f64,
+    /// Velocity gain c2γ (1/s), ≥ 0.
+    pub c2_gamma: f64,
+}
+
+impl GammaAgent {
+    pub(crate) fn validate(&self, key: &str) -> Result<()> {
+        check_range(key, "c1_gamma", self.c1_gamma, 0.0, f64::INFINITY)?;
+        check_range(key, "c2_gamma", self.c2_gamma, 0.0, f64::INFINITY)
+    }
+
+    #[inline]
+    pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        -(sigma1_vec(agent.q - agent.target) * self.c1_gamma) - agent.p * self.c2_gamma
+    }
+}
+
+/// Absolute damping `−c2γ p_i`, missing from the paper (Shoal's model §3.3).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Damping {
+    /// Damping rate c2γ (1/s), ≥ 0. Critical damping of the target well is 2√(λα_gβm)/L_g.
+    pub c2_gamma: f64,
+}
+
+impl Damping {
+    pub(crate) fn validate(&self, key: &str) -> Result<()> {
+        check_range(key, "c2_gamma", self.c2_gamma, 0.0, f64::INFINITY)
+    }
+
+    #[inline]
+    pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        agent.p * -self.c2_gamma
+    }
+}

@@ -1,0 +1,36 @@
+//! The one error type of the core.
+
+use thiserror::Error;
+
+#[derive(Debug, Error, PartialEq)]
+pub enum Error {
+    /// A parameter outside its valid range. `key` is the dotted path of the offending value.
+    #[error("{key}: {reason} (got {value})")]
+    InvalidParameter {
+        key: String,
+        value: String,
+        reason: String,
+    },
+    /// A world description that cannot be parsed.
+    #[error("invalid world description: {0}")]
+    Parse(String),
+    /// Arrays of the wrong shape.
+    #[error("shape mismatch: {0}")]
+    Shape(String),
+}
+
+impl Error {
+    pub fn invalid(
+        key: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::InvalidParameter {
+            key: key.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

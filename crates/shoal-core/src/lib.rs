@@ -1,0 +1,48 @@
+//! # shoal-core
+//!
+//! The engine of Shoal: swarms of autonomous underwater vehicles that keep an Olfati-Saber lattice over a
+//! changing proximity network, are drawn to a target and pushed off obstacles by exponential artificial
+//! potential fields. Units are SI throughout (m, s, m/s, m/s²).
+//!
+//! A world description (see [`WorldSpec`]) names the control law as a list of [`Term`]s; it is compiled
+//! once into a read-only [`World`], and a [`Simulation`] advances the swarm's state in two phases per
+//! step: every control from the same state (in parallel for large swarms), then the integration.
+//!
+//! ```
+//! use shoal_core::{Frames, Simulation, World, WorldSpec};
+//!
+//! let spec = WorldSpec::from_json(r#"{
+//!     "dim": 2, "dt": 0.02,
+//!     "target": {"position": [50.0, 0.0], "safe_radius": 5.0},
+//!     "obstacles": [{"type": "disc", "centre": [25.0, 1.0], "radius": 3.0}],
+//!     "terms": [
+//!         {"type": "exponential_attraction", "lambda": 50.0, "alpha_g": 5.0, "beta": 0.5, "m": 2.0, "l_g": 30.0},
+//!         {"type": "exponential_repulsion", "lambda": 50.0, "alpha_o": 1.0, "gamma": 2.0, "n": 2.0},
+//!         {"type": "damping", "c2_gamma": 1.0}
+//!     ]
+//! }"#).unwrap();
+//! let world = World::<2>::new(&spec).unwrap();
+//! let mut sim = Simulation::new(world, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
+//! let mut frames = Frames::default();
+//! sim.advance(3000, 100, &mut frames);
+//! assert!(!sim.metrics().arrival_time[0].is_nan(), "the AUV reached the safe area");
+//! assert!(sim.metrics().min_clearance[0] > 0.0, "without touching the obstacle");
+//! ```
+
+pub mod control;
+pub mod dynamics;
+pub mod error;
+pub mod metrics;
+pub mod neighbors;
+pub mod obstacles;
+pub mod potentials;
+pub mod simulation;
+pub mod spec;
+pub mod vector;
+
+pub use control::{Controller, Term};
+pub use error::{Error, Result};
+pub use metrics::Metrics;
+pub use simulation::{Frames, Simulation};
+pub use spec::{World, WorldSpec};
+pub use vector::Vector;

@@ -1,0 +1,193 @@
+//! Safety and performance measures, accumulated at every step (not only at recorded frames), so a close
+//! pass between two frames is never missed.
+
+use crate::neighbors::Neighbours;
+use crate::spec::World;
+use crate::vector::Vector;
+
+/// Fallback neighbour-search radius (m) for separations and the proximity graph without a formation term.
+pub const DEFAULT_PROXIMITY_RANGE: f64 = 10.0;
+
+/// Per-agent and swarm-wide measures of a run so far. Times in s, distances in m.
+#[derive(Clone, Debug, Default)]
+pub struct Metrics {
+    /// Smallest signed distance from each agent to any obstacle surface (m); +∞ without obstacles.
+    pub min_clearance: Vec<f64>,
+    /// When that smallest clearance happened (s).
+    pub min_clearance_time: Vec<f64>,
+    /// Which obstacle it was (index), or -1 without obstacles.
+    pub min_clearance_obstacle: Vec<i64>,
+    /// First time each agent was within the safe area (s), NaN if never.
+    pub arrival_time: Vec<f64>,
+    /// Distance travelled by each agent (m).
+    pub path_length: Vec<f64>,
+    /// Control effort `Σ_k ‖u_i,k‖² dt` of each agent (m²/s³).
+    pub control_effort: Vec<f64>,
+    /// Smallest distance between two agents closer than the proximity range (m); +∞ if no pair ever was.
+    pub min_separation: f64,
+    pub min_separation_time: f64,
+    /// The pair (i, j), i < j, at the smallest separation; (-1, -1) if none.
+    pub min_separation_pair: (i64, i64),
+    /// Time series, one entry per recorded frame.
+    pub series: Series,
+}
+
+/// Swarm-wide measures at each recorded frame.
+#[derive(Clone, Debug, Default)]
+pub struct Series {
+    pub t: Vec<f64>,
+    /// Smallest clearance over all agents and obstacles (m).
+    pub min_clearance: Vec<f64>,
+    /// Smallest separation between neighbours (m); +∞ if no pair is within range.
+    pub min_separation: Vec<f64>,
+    /// Connected components of the proximity graph (edges between agents closer than the range).
+    pub components: Vec<u32>,
+    /// Olfati-Saber's deviation energy `Σ_edges (‖q_j − q_i‖ − d)² / (|E| + 1)` (m²); NaN without formation.
+    pub deviation_energy: Vec<f64>,
+    /// Number of agents that have arrived so far.
+    pub arrived: Vec<u32>,
+}
+
+impl Metrics {
+    pub fn new(n: usize) -> Self {
+        Metrics {
+            min_clearance: vec![f64::INFINITY; n],
+            min_clearance_time: vec![f64::NAN; n],
+            min_clearance_obstacle: vec![-1; n],
+            arrival_time: vec![f64::NAN; n],
+            path_length: vec![0.0; n],
+            control_effort: vec![0.0; n],
+            min_separation: f64::INFINITY,
+            min_separation_time: f64::NAN,
+            min_separation_pair: (-1, -1),
+            series: Series::default(),
+        }
+    }
+
+    /// Measures the state at time t: clearances, arrivals and separations.
+    pub fn observe_state<const D: usize>(
+        &mut self,
+        world: &World<D>,
+        t: f64,
+        q: &[Vector<D>],
+        neighbours: &Neighbours,
+    ) {
+        let target = world.controller.target();
+        let safe2 = world.safe_radius * world.safe_radius;
+        for (i, &qi) in q.iter().enumerate() {
+            for (k, obstacle) in world.controller.obstacles().iter().enumerate() {
+                let c = obstacle.clearance(qi);
+                if c < self.min_clearance[i] {
+                    self.min_clearance[i] = c;
+                    self.min_clearance_time[i] = t;
+                    self.min_clearance_obstacle[i] = k as i64;
+                }
+            }
+            if self.arrival_time[i].is_nan() && (qi - target).norm_squared() <= safe2 {
+                self.arrival_time[i] = t;
+            }
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if j > i {
+                    let s = (q[j] - qi).norm();
+                    if s < self.min_separation {
+                        self.min_separation = s;
+                        self.min_separation_time = t;
+                        self.min_separation_pair = (i as i64, j as i64);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Accounts for one integration step: the control `u` applied for dt and the new velocities `p`.
+    pub fn observe_step<const D: usize>(&mut self, dt: f64, p: &[Vector<D>], u: &[Vector<D>]) {
+        for i in 0..p.len() {
+            self.path_length[i] += dt * p[i].norm();
+            self.control_effort[i] += dt * u[i].norm_squared();
+        }
+    }
+
+    /// Appends the swarm-wide measures of a recorded frame.
+    pub fn observe_frame<const D: usize>(
+        &mut self,
+        world: &World<D>,
+        t: f64,
+        q: &[Vector<D>],
+        neighbours: &Neighbours,
+        lattice_spacing: Option<f64>,
+    ) {
+        let obstacles = world.controller.obstacles();
+        let min_clearance = q
+            .iter()
+            .flat_map(|&qi| obstacles.iter().map(move |o| o.clearance(qi)))
+            .fold(f64::INFINITY, f64::min);
+        let mut components = UnionFind::new(q.len());
+        let mut min_separation = f64::INFINITY;
+        let (mut deviation, mut edges) = (0.0, 0usize);
+        for (i, &qi) in q.iter().enumerate() {
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if j > i {
+                    let s = (q[j] - qi).norm();
+                    min_separation = min_separation.min(s);
+                    components.union(i, j);
+                    if let Some(d) = lattice_spacing {
+                        deviation += (s - d) * (s - d);
+                    }
+                    edges += 1;
+                }
+            }
+        }
+        let s = &mut self.series;
+        s.t.push(t);
+        s.min_clearance.push(min_clearance);
+        s.min_separation.push(min_separation);
+        s.components.push(components.count as u32);
+        s.deviation_energy.push(if lattice_spacing.is_some() {
+            deviation / (edges as f64 + 1.0)
+        } else {
+            f64::NAN
+        });
+        s.arrived
+            .push(self.arrival_time.iter().filter(|a| !a.is_nan()).count() as u32);
+    }
+}
+
+/// Disjoint sets with path halving and union by size.
+struct UnionFind {
+    parent: Vec<usize>,
+    size: Vec<usize>,
+    count: usize,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind {
+            parent: (0..n).collect(),
+            size: vec![1; n],
+            count: n,
+        }
+    }
+
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+
+    fn union(&mut self, a: usize, b: usize) {
+        let (mut a, mut b) = (self.find(a), self.find(b));
+        if a == b {
+            return;
+        }
+        if self.size[a] < self.size[b] {
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.parent[b] = a;
+        self.size[a] += self.size[b];
+        self.count -= 1;
+    }
+}

@@ -1,0 +1,179 @@
+//! Fixed-radius neighbour search with a hashed cell list, rebuilt every step in O(N).
+//!
+//! Space is cut into cubes of side r; agent i's neighbours are among the 3^D cells around its own.
+//! Cells are hashed into a table of about 2N buckets, so memory stays O(N) however widely the swarm is
+//! spread; a hash collision only adds candidates, which the distance test removes. Each agent's list is
+//! sorted by index, so sums over neighbours run in the same order as a brute-force search.
+
+use crate::vector::Vector;
+use rayon::prelude::*;
+
+/// Neighbour lists in compressed form: the neighbours of agent i are `ids[offsets[i]..offsets[i + 1]]`.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbours {
+    offsets: Vec<usize>,
+    ids: Vec<u32>,
+}
+
+impl Neighbours {
+    /// Neighbours of agent i, in increasing index order.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        if self.offsets.is_empty() {
+            return &[];
+        }
+        &self.ids[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    /// Total number of (ordered) neighbour pairs.
+    pub fn pair_count(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
+    pub fn brute_force<const D: usize>(q: &[Vector<D>], r: f64) -> Self {
+        let mut out = Neighbours {
+            offsets: vec![0],
+            ids: Vec::new(),
+        };
+        let r2 = r * r;
+        for (i, &qi) in q.iter().enumerate() {
+            for (j, &qj) in q.iter().enumerate() {
+                if j != i && (qj - qi).norm_squared() < r2 {
+                    out.ids.push(j as u32);
+                }
+            }
+            out.offsets.push(out.ids.len());
+        }
+        out
+    }
+}
+
+/// Reusable buffers of the cell list, so a step allocates nothing once warmed up.
+#[derive(Clone, Debug, Default)]
+pub struct CellList {
+    bucket_of: Vec<u32>,
+    bucket_start: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+const CHUNK: usize = 1024;
+
+impl CellList {
+    /// Rebuilds `out` with the neighbours of every agent within range `r` (m); `r ≤ 0` gives empty lists.
+    pub fn build<const D: usize>(&mut self, q: &[Vector<D>], r: f64, out: &mut Neighbours) {
+        let n = q.len();
+        out.offsets.clear();
+        out.ids.clear();
+        if r <= 0.0 || n == 0 {
+            out.offsets.resize(n + 1, 0);
+            return;
+        }
+        let buckets = (2 * n).next_power_of_two();
+        let mask = buckets as u64 - 1;
+        let inv = 1.0 / r;
+        let cell = |x: Vector<D>| -> [i64; D] {
+            let mut c = [0i64; D];
+            for k in 0..D {
+                c[k] = (x.0[k] * inv).floor() as i64;
+            }
+            c
+        };
+
+        // Counting sort of agents by bucket.
+        self.bucket_of.clear();
+        self.bucket_of
+            .extend(q.iter().map(|&x| (hash(cell(x)) & mask) as u32));
+        self.bucket_start.clear();
+        self.bucket_start.resize(buckets + 1, 0);
+        for &b in &self.bucket_of {
+            self.bucket_start[b as usize + 1] += 1;
+        }
+        for b in 0..buckets {
+            self.bucket_start[b + 1] += self.bucket_start[b];
+        }
+        self.sorted.clear();
+        self.sorted.resize(n, 0);
+        let mut fill = self.bucket_start.clone();
+        for (i, &b) in self.bucket_of.iter().enumerate() {
+            self.sorted[fill[b as usize] as usize] = i as u32;
+            fill[b as usize] += 1;
+        }
+
+        let r2 = r * r;
+        let (starts, sorted) = (&self.bucket_start, &self.sorted);
+        let query = |i: usize, found: &mut Vec<u32>| {
+            let qi = q[i];
+            let home = cell(qi);
+            let mut seen = [u64::MAX; 27];
+            let mut seen_len = 0;
+            for offset in 0..3usize.pow(D as u32) {
+                let mut c = home;
+                let mut code = offset;
+                for ck in c.iter_mut() {
+                    *ck += (code % 3) as i64 - 1;
+                    code /= 3;
+                }
+                let b = hash(c) & mask;
+                // Two neighbouring cells can share a bucket; visit each bucket once.
+                if seen[..seen_len].contains(&b) {
+                    continue;
+                }
+                seen[seen_len] = b;
+                seen_len += 1;
+                for &j in &sorted[starts[b as usize] as usize..starts[b as usize + 1] as usize] {
+                    if j as usize != i && (q[j as usize] - qi).norm_squared() < r2 {
+                        found.push(j);
+                    }
+                }
+            }
+        };
+
+        // Each chunk of agents fills its own lists; chunks are joined in agent order.
+        let chunks: Vec<(Vec<u32>, Vec<usize>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .with_max_len(if n >= crate::control::PARALLEL_MIN_AGENTS {
+                1
+            } else {
+                usize::MAX
+            })
+            .map(|c| {
+                let mut ids = Vec::new();
+                let mut counts = Vec::with_capacity(CHUNK);
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let start = ids.len();
+                    query(i, &mut ids);
+                    ids[start..].sort_unstable();
+                    counts.push(ids.len() - start);
+                }
+                (ids, counts)
+            })
+            .collect();
+        out.offsets.reserve(n + 1);
+        out.offsets.push(0);
+        for (ids, counts) in chunks {
+            out.ids.extend_from_slice(&ids);
+            for count in counts {
+                let last = *out.offsets.last().unwrap();
+                out.offsets.push(last + count);
+            }
+        }
+    }
+}
+
+/// Mixes integer cell coordinates into a 64-bit hash (large odd multipliers, then a final avalanche).
+#[inline]
+fn hash<const D: usize>(c: [i64; D]) -> u64 {
+    const K: [u64; 3] = [
+        0x9E37_79B9_7F4A_7C15,
+        0xC2B2_AE3D_27D4_EB4F,
+        0x1656_67B1_9E37_79F9,
+    ];
+    let mut h = 0u64;
+    for k in 0..D {
+        h ^= (c[k] as u64).wrapping_mul(K[k]);
+    }
+    h ^= h >> 29;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^ (h >> 32)
+}

@@ -1,0 +1,180 @@
+//! The step loop: evaluate every control from the read-only state, then integrate; record every k-th step.
+
+use crate::control::Term;
+use crate::dynamics::integrate;
+use crate::error::{Error, Result};
+use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
+use crate::neighbors::{CellList, Neighbours};
+use crate::spec::World;
+use crate::vector::Vector;
+
+/// Recorded frames, flat and row-major: `q`, `p`, `u` have shape (frames, N, D), `t` and `step` (frames,).
+#[derive(Clone, Debug, Default)]
+pub struct Frames {
+    pub step: Vec<u64>,
+    pub t: Vec<f64>,
+    pub q: Vec<f64>,
+    pub p: Vec<f64>,
+    pub u: Vec<f64>,
+}
+
+impl Frames {
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    fn push<const D: usize>(
+        &mut self,
+        step: u64,
+        t: f64,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        u: &[Vector<D>],
+    ) {
+        self.step.push(step);
+        self.t.push(t);
+        for (dst, src) in [(&mut self.q, q), (&mut self.p, p), (&mut self.u, u)] {
+            dst.extend(src.iter().flat_map(|v| v.0));
+        }
+    }
+}
+
+/// A running simulation: the world, the swarm's state, and the scratch buffers a step reuses.
+pub struct Simulation<const D: usize> {
+    world: World<D>,
+    q: Vec<Vector<D>>,
+    p: Vec<Vector<D>>,
+    u: Vec<Vector<D>>,
+    step: u64,
+    cells: CellList,
+    neighbours: Neighbours,
+    metrics: Metrics,
+    lattice_spacing: Option<f64>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Starts from positions `q` (m) and velocities `p` (m/s), flat (N·D,) row-major.
+    pub fn new(world: World<D>, q: &[f64], p: &[f64]) -> Result<Self> {
+        if q.len() % D != 0 || q.len() != p.len() {
+            return Err(Error::Shape(format!(
+                "positions ({}) and velocities ({}) must both hold N×{D} values",
+                q.len(),
+                p.len()
+            )));
+        }
+        let q: Vec<Vector<D>> = q.chunks_exact(D).map(Vector::from_slice).collect();
+        let p: Vec<Vector<D>> = p.chunks_exact(D).map(Vector::from_slice).collect();
+        world.check_state(&q, &p)?;
+        let n = q.len();
+        let lattice_spacing = world.controller.terms().iter().find_map(|t| match t {
+            Term::Formation(f) => Some(f.d),
+            _ => None,
+        });
+        let mut sim = Simulation {
+            world,
+            u: vec![Vector::ZERO; n],
+            q,
+            p,
+            step: 0,
+            cells: CellList::default(),
+            neighbours: Neighbours::default(),
+            metrics: Metrics::new(n),
+            lattice_spacing,
+        };
+        sim.evaluate();
+        Ok(sim)
+    }
+
+    pub fn world(&self) -> &World<D> {
+        &self.world
+    }
+
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Current time (s): step count × dt, not an accumulated sum, so it does not drift.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.world.dt
+    }
+
+    pub fn positions(&self) -> &[Vector<D>] {
+        &self.q
+    }
+
+    pub fn velocities(&self) -> &[Vector<D>] {
+        &self.p
+    }
+
+    /// Controls at the current state (m/s²): what the next step applies.
+    pub fn controls(&self) -> &[Vector<D>] {
+        &self.u
+    }
+
+    pub fn neighbours(&self) -> &Neighbours {
+        &self.neighbours
+    }
+
+    pub fn metrics(&self) -> &Metrics {
+        &self.metrics
+    }
+
+    fn proximity_range(&self) -> f64 {
+        match self.world.controller.interaction_range() {
+            r if r > 0.0 => r,
+            _ => DEFAULT_PROXIMITY_RANGE,
+        }
+    }
+
+    /// Phase one at the current state: neighbours, every agent's control, and the state's measures.
+    fn evaluate(&mut self) {
+        let range = self.proximity_range();
+        self.cells.build(&self.q, range, &mut self.neighbours);
+        self.world
+            .controller
+            .control(&self.q, &self.p, &self.neighbours, &mut self.u);
+        let t = self.time();
+        self.metrics
+            .observe_state(&self.world, t, &self.q, &self.neighbours);
+    }
+
+    fn record(&mut self, frames: &mut Frames) {
+        let t = self.time();
+        frames.push(self.step, t, &self.q, &self.p, &self.u);
+        self.metrics.observe_frame(
+            &self.world,
+            t,
+            &self.q,
+            &self.neighbours,
+            self.lattice_spacing,
+        );
+    }
+
+    /// Advances `steps` steps. Frames are taken at every step number divisible by `record_every`
+    /// (step 0 included, on the first call), each with the state and the control evaluated at it.
+    pub fn advance(&mut self, steps: u64, record_every: u64, frames: &mut Frames) {
+        let every = record_every.max(1);
+        if self.step == 0 && self.metrics.series.t.is_empty() {
+            self.record(frames);
+        }
+        for _ in 0..steps {
+            integrate(
+                &mut self.q,
+                &mut self.p,
+                &self.u,
+                self.world.dt,
+                self.world.v_max,
+            );
+            self.metrics.observe_step(self.world.dt, &self.p, &self.u);
+            self.step += 1;
+            self.evaluate();
+            if self.step % every == 0 {
+                self.record(frames);
+            }
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! World descriptions as data (JSON, as written by Shoal's scenario layer) and their validation.
+
+use crate::control::{Controller, Term};
+use crate::error::{Error, Result};
+use crate::obstacles::{compile_obstacles, ObstacleSpec};
+use crate::vector::Vector;
+use serde::{Deserialize, Serialize};
+
+/// The target g (m) and the radius of the safe area around it (m).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    pub position: Vec<f64>,
+    /// R_safe (m), > 0: an AUV has arrived once ‖q_i − g‖ ≤ R_safe.
+    pub safe_radius: f64,
+}
+
+/// Everything but the agents' state: dimension, integrator, target, obstacles and control law.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSpec {
+    /// Spatial dimension D, 2 or 3.
+    pub dim: usize,
+    /// Time step dt (s), > 0.
+    pub dt: f64,
+    /// Optional speed cap (m/s), > 0.
+    #[serde(default)]
+    pub v_max: Option<f64>,
+    pub target: TargetSpec,
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+    pub terms: Vec<Term>,
+}
+
+impl WorldSpec {
+    pub fn from_json(text: &str) -> Result<Self> {
+        serde_json::from_str(text).map_err(|e| Error::Parse(e.to_string()))
+    }
+}
+
+/// The compiled, read-only world of a simulation.
+#[derive(Clone, Debug)]
+pub struct World<const D: usize> {
+    pub dt: f64,
+    pub v_max: Option<f64>,
+    pub safe_radius: f64,
+    pub controller: Controller<D>,
+}
+
+impl<const D: usize> World<D> {
+    pub fn new(spec: &WorldSpec) -> Result<Self> {
+        if spec.dim != D {
+            return Err(Error::invalid("dim", spec.dim, format!("expected {D}")));
+        }
+        if !(spec.dt.is_finite() && spec.dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                spec.dt,
+                "must be a finite time step > 0 s",
+            ));
+        }
+        if let Some(v) = spec.v_max {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid("v_max", v, "must be a finite speed > 0 m/s"));
+            }
+        }
+        if !(spec.target.safe_radius.is_finite() && spec.target.safe_radius > 0.0) {
+            return Err(Error::invalid(
+                "target.safe_radius",
+                spec.target.safe_radius,
+                "must be a finite radius > 0 m",
+            ));
+        }
+        let target = point::<D>(&spec.target.position, "target.position")?;
+        let obstacles = compile_obstacles::<D>(&spec.obstacles)?;
+        Ok(World {
+            dt: spec.dt,
+            v_max: spec.v_max,
+            safe_radius: spec.target.safe_radius,
+            controller: Controller::new(spec.terms.clone(), target, obstacles)?,
+        })
+    }
+
+    /// Checks an initial state: finite values, at least one agent, no agent inside an obstacle.
+    pub fn check_state(&self, q: &[Vector<D>], p: &[Vector<D>]) -> Result<()> {
+        if q.is_empty() {
+            return Err(Error::invalid(
+                "agents.positions",
+                "[]",
+                "needs at least one agent",
+            ));
+        }
+        if q.len() != p.len() {
+            return Err(Error::Shape(format!(
+                "{} positions but {} velocities",
+                q.len(),
+                p.len()
+            )));
+        }
+        for (i, (qi, pi)) in q.iter().zip(p).enumerate() {
+            if !qi.is_finite() {
+                return Err(Error::invalid(
+                    format!("agents.positions[{i}]"),
+                    format!("{:?}", qi.0),
+                    "must be finite",
+                ));
+            }
+            if !pi.is_finite() {
+                return Err(Error::invalid(
+                    format!("agents.velocities[{i}]"),
+                    format!("{:?}", pi.0),
+                    "must be finite",
+                ));
+            }
+            for (k, obstacle) in self.controller.obstacles().iter().enumerate() {
+                if obstacle.clearance(*qi) <= 0.0 {
+                    return Err(Error::invalid(
+                        format!("agents.positions[{i}]"),
+                        format!("{:?}", qi.0),
+                        format!(
+                            "starts inside obstacle {k} (centre {:?}, radius {} m)",
+                            obstacle.centre.0, obstacle.radius
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A finite point of dimension D, or an error naming `key`.
+pub(crate) fn point<const D: usize>(values: &[f64], key: &str) -> Result<Vector<D>> {
+    if values.len() != D {
+        return Err(Error::invalid(
+            key,
+            format!("{values:?}"),
+            format!("must have {D} coordinates"),
+        ));
+    }
+    if values.iter().any(|x| !x.is_finite()) {
+        return Err(Error::invalid(key, format!("{values:?}"), "must be finite"));
+    }
+    Ok(Vector::from_slice(values))
+}

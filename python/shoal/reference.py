@@ -1,0 +1,728 @@
+"""NumPy reference implementation of the Shoal model (the test oracle).
+
+This module is a line-by-line transcription of ``MODEL.md`` and is meant to be
+read beside it. Each function implements one formula and its docstring names
+the MODEL.md section. It aims to be obviously correct, not fast. Pairs are
+dense O(N^2) and obstacles dense O(N M). The Rust engine (``shoal._core``) is
+tested against it.
+
+Conventions
+-----------
+* SI units: metres, seconds, accelerations in m/s^2, potentials in m^2/s^2.
+* ``q``, ``p``: positions and velocities, float arrays of shape ``(N, D)``
+  (D = 2, or 3 where a formula allows it). Forces and controls are ``(N, D)``.
+* ``term``: one entry of ``spec["terms"]``, a dict whose field names are the
+  ones in the interface note (``c1_alpha``, ``lambda``, ``l_g``, ...).
+* ``obstacles``: a list of ``{"type": "disc", "centre": [...], "radius": R}``.
+  In 3-D a "disc" is a ball.
+* rho_g = |q_i - g| and n_RG = (g - q_i)/rho_g (unit vector from AUV to goal).
+  rho_k = |q_i - o_k| and a_hat = (q_i - o_k)/rho_k (from obstacle to AUV).
+  A unit vector of a zero vector is taken as 0. This gives zero force where
+  the model defines it (exponential repulsion at an obstacle centre, any
+  attraction at the goal).
+
+This module does not import the compiled core, so it can be used without a
+Rust build. It needs SciPy only for psi_alpha.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+Term = Mapping[str, Any]
+Obstacles = Sequence[Mapping[str, Any]]
+
+__all__ = [
+    "sigma_norm", "sigma_norm_scalar", "sigma_grad", "sigma1", "sigma1_vec", "bump",
+    "phi", "phi_alpha", "psi_alpha", "phi_beta",
+    "formation", "formation_potential",
+    "attraction_peak", "attraction_magnitude", "attraction_potential",
+    "exponential_attraction", "exponential_attraction_potential",
+    "critical_damping",
+    "classic_attraction", "classic_attraction_potential",
+    "gamma_agent", "gamma_agent_potential", "damping",
+    "repulsion_length", "repulsion_magnitude", "repulsion_potential",
+    "exponential_repulsion", "exponential_repulsion_potential",
+    "velocity_repulsion",
+    "khatib_repulsion", "khatib_potential",
+    "paper_literal_repulsion", "paper_literal_potential",
+    "ge_cui_repulsion", "ge_cui_potential",
+    "beta_agents",
+    "control", "simulate",
+    "paper_initial_state", "decelerate_b", "decelerate_c", "r1_spec",
+    "PAPER_OBSTACLE_CENTRES", "PAPER_VX0", "PAPER_VY0", "R1_DURATION",
+]
+
+
+def _scalar(x: np.ndarray) -> Any:
+    """Return a 0-d array as a NumPy scalar and leave other arrays as they are."""
+    return x[()] if isinstance(x, np.ndarray) and x.ndim == 0 else x
+
+
+def _inverse(x: np.ndarray) -> np.ndarray:
+    """Return 1/x, with 0 where x == 0. Use it only where the result is masked out at x == 0."""
+    x = np.asarray(x, dtype=float)
+    return np.divide(1.0, x, out=np.zeros_like(x), where=x != 0)
+
+
+def _unit(v: np.ndarray, norm: np.ndarray) -> np.ndarray:
+    """Compute v / norm over the last axis, taking 0 where norm == 0. Shapes (..., D) and (...)."""
+    norm = norm[..., None]
+    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+
+
+# ---------------------------------------------------------------------------
+# 3.1  sigma-norm, sigma1, bump function, action functions
+# ---------------------------------------------------------------------------
+
+def sigma_norm(z: np.ndarray, epsilon: float) -> np.ndarray:
+    """Compute the sigma-norm of §3.1 (paper Eq. 6, corrected).
+
+    ||z||_sigma = (1/eps)[sqrt(1 + eps ||z||^2) - 1].
+
+    z: (..., D) in m. Returns (...). Note that the sigma-norm is not dimensionally homogeneous.
+    """
+    z = np.asarray(z, dtype=float)
+    return _scalar((np.sqrt(1.0 + epsilon * np.sum(z * z, axis=-1)) - 1.0) / epsilon)
+
+
+def sigma_norm_scalar(x: Any, epsilon: float) -> Any:
+    """Compute the sigma-norm of scalar(s) x (§3.1). Keeps the shape of x.
+
+    For example, r_alpha = sigma_norm_scalar(r, eps).
+    """
+    x = np.asarray(x, dtype=float)
+    return _scalar((np.sqrt(1.0 + epsilon * x * x) - 1.0) / epsilon)
+
+
+def sigma_grad(z: np.ndarray, epsilon: float) -> np.ndarray:
+    """Compute sigma_eps(z) = grad ||z||_sigma = z / sqrt(1 + eps ||z||^2) (§3.1). (..., D) -> (..., D).
+
+    This is also n_ij (z = q_j - q_i) and n_hat_k (z = q_hat_k - q_i).
+    """
+    z = np.asarray(z, dtype=float)
+    return z / np.sqrt(1.0 + epsilon * np.sum(z * z, axis=-1, keepdims=True))
+
+
+def sigma1(x: Any) -> Any:
+    """Compute the scalar sigma1(x) = x / sqrt(1 + x^2) of §3.1. Keeps the shape of x."""
+    x = np.asarray(x, dtype=float)
+    return _scalar(x / np.sqrt(1.0 + x * x))
+
+
+def sigma1_vec(z: np.ndarray) -> np.ndarray:
+    """Compute the vector sigma1(z) = z / sqrt(1 + ||z||^2) of the gamma-agent (§3.4). (..., D) -> (..., D)."""
+    z = np.asarray(z, dtype=float)
+    return z / np.sqrt(1.0 + np.sum(z * z, axis=-1, keepdims=True))
+
+
+def bump(z: Any, h: float) -> Any:
+    """Compute the bump function rho_h(z) of §3.1 (paper Eq. 7, corrected). Keeps the shape of z.
+
+    rho_h(z) = 1 on [0, h), 1/2 [1 + cos(pi (z - h)/(1 - h))] on [h, 1], and 0 otherwise
+    (including z < 0). The case h = 1 has an empty middle interval, so rho_1 is the indicator
+    of [0, 1).
+    """
+    z = np.asarray(z, dtype=float)
+    out = np.where((z >= 0.0) & (z < h), 1.0, 0.0)
+    if h < 1.0:
+        middle = (z >= h) & (z <= 1.0)
+        out = np.where(middle, 0.5 * (1.0 + np.cos(np.pi * (z - h) / (1.0 - h))), out)
+    return _scalar(out)
+
+
+def phi(z: Any, a: float, b: float) -> Any:
+    """Compute the uneven sigmoid phi of §3.1 (paper Eq. 10, corrected).
+
+    phi(z) = 1/2 [(a+b) sigma1(z+c) + (a-b)] with c = |a-b|/sqrt(4ab).
+
+    Requires 0 < a <= b. phi(0) = 0 and phi takes values in (-b, a).
+    """
+    c = abs(a - b) / math.sqrt(4.0 * a * b)
+    z = np.asarray(z, dtype=float)
+    return _scalar(0.5 * ((a + b) * np.asarray(sigma1(z + c)) + (a - b)))
+
+
+def phi_alpha(z: Any, r_alpha: float, d_alpha: float, h: float, a: float, b: float) -> Any:
+    """Compute the truncated action phi_alpha(z) = rho_h(z / r_alpha) phi(z - d_alpha) of §3.1 (Eq. 9).
+
+    z is a sigma-norm (sigma-units). The result is 0 for z >= r_alpha.
+    """
+    z = np.asarray(z, dtype=float)
+    return _scalar(np.asarray(bump(z / r_alpha, h)) * np.asarray(phi(z - d_alpha, a, b)))
+
+
+def psi_alpha(z: Any, r_alpha: float, d_alpha: float, h: float, a: float, b: float) -> Any:
+    """Compute the pair potential psi_alpha(z) = int_{d_alpha}^{z} phi_alpha(s) ds (§3.1). Shape of z.
+
+    The integral uses scipy.integrate.quad. Since phi_alpha = 0 beyond r_alpha, both limits are
+    clipped to r_alpha, and the range is split at the bump's knot h r_alpha so that each piece is
+    analytic. psi_alpha >= 0, psi_alpha(d_alpha) = 0, and psi_alpha is constant for z >= r_alpha.
+    """
+    from scipy import integrate   # imported here: SciPy is only a test dependency of the package
+
+    def integrand(s: float) -> float:
+        return float(phi_alpha(s, r_alpha, d_alpha, h, a, b))
+
+    def one(zz: float) -> float:
+        lo, hi = min(d_alpha, r_alpha), min(zz, r_alpha)
+        knots = [lo, hi]
+        knot = h * r_alpha
+        if min(lo, hi) < knot < max(lo, hi):
+            knots.insert(1, knot)
+        total = 0.0
+        for x0, x1 in zip(knots[:-1], knots[1:]):
+            val, _err = integrate.quad(integrand, x0, x1, epsabs=1e-13, epsrel=1e-12, limit=200)
+            total += val
+        return total
+
+    z = np.asarray(z, dtype=float)
+    return _scalar(np.vectorize(one, otypes=[float])(z))
+
+
+def phi_beta(z: Any, d_beta: float, h: float) -> Any:
+    """Compute the beta-agent action phi_beta(z) = rho_h(z / d_beta) [sigma1(z - d_beta) - 1] (§3.4).
+
+    z and d_beta are sigma-norms. The result is <= 0 (repulsive) and 0 for z >= d_beta.
+    """
+    z = np.asarray(z, dtype=float)
+    return _scalar(np.asarray(bump(z / d_beta, h)) * (np.asarray(sigma1(z - d_beta)) - 1.0))
+
+
+# ---------------------------------------------------------------------------
+# 3.1  Formation term u^alpha (Olfati-Saber Algorithm 1, paper Eq. 12)
+# ---------------------------------------------------------------------------
+
+def _alpha_constants(term: Term) -> tuple[float, float]:
+    """Return (r_alpha, d_alpha) = (||r||_sigma, ||d||_sigma) for a formation term (§3.1)."""
+    eps = term["epsilon"]
+    return float(sigma_norm_scalar(term["r"], eps)), float(sigma_norm_scalar(term["d"], eps))
+
+
+def formation(q: np.ndarray, p: np.ndarray, term: Term) -> np.ndarray:
+    """Compute the formation control u^alpha of §3.1 (Eq. 12, corrected). q, p: (N, D). Returns (N, D), m/s^2.
+
+    u_i = c1a sum_{j in N_i} phi_alpha(||q_j - q_i||_sigma) n_ij + c2a sum_{j in N_i} a_ij (p_j - p_i),
+    where n_ij = sigma_eps(q_j - q_i), a_ij = rho_h(||q_j - q_i||_sigma / r_alpha) and
+    N_i = {j != i : ||q_j - q_i|| < r}.
+    """
+    q = np.asarray(q, dtype=float)
+    p = np.asarray(p, dtype=float)
+    eps, h, a, b = term["epsilon"], term["h"], term["a"], term["b"]
+    r_alpha, d_alpha = _alpha_constants(term)
+
+    q_ij = q[None, :, :] - q[:, None, :]            # (N, N, D): [i, j] = q_j - q_i
+    p_ij = p[None, :, :] - p[:, None, :]            # (N, N, D): [i, j] = p_j - p_i
+    dist = np.linalg.norm(q_ij, axis=-1)            # (N, N) Euclidean separation, m
+    neighbour = (dist < term["r"]) & ~np.eye(len(q), dtype=bool)
+
+    z = np.asarray(sigma_norm(q_ij, eps))           # (N, N) ||q_j - q_i||_sigma
+    n_ij = sigma_grad(q_ij, eps)                    # (N, N, D)
+    a_ij = np.asarray(bump(z / r_alpha, h))         # (N, N) adjacency
+    phi_ij = np.asarray(phi_alpha(z, r_alpha, d_alpha, h, a, b))
+
+    w_grad = np.where(neighbour, phi_ij, 0.0)[..., None]
+    w_cons = np.where(neighbour, a_ij, 0.0)[..., None]
+    gradient_part = np.sum(w_grad * n_ij, axis=1)
+    consensus_part = np.sum(w_cons * p_ij, axis=1)
+    return term["c1_alpha"] * gradient_part + term["c2_alpha"] * consensus_part
+
+
+def formation_potential(q: np.ndarray, term: Term) -> float:
+    """Compute the collective potential V(q) = c1a sum_{i<j} psi_alpha(||q_j - q_i||_sigma) (§3.1).
+
+    q: (N, D). Returns a float in m^2/s^2.
+
+    The gradient part of formation() equals -grad_{q_i} V. psi_alpha is constant beyond r,
+    so the strict neighbour cut-off does not change the gradient.
+    """
+    q = np.asarray(q, dtype=float)
+    r_alpha, d_alpha = _alpha_constants(term)
+    i, j = np.triu_indices(len(q), k=1)
+    z = np.asarray(sigma_norm(q[j] - q[i], term["epsilon"]))
+    psi = np.asarray(psi_alpha(z, r_alpha, d_alpha, term["h"], term["a"], term["b"]))
+    return float(term["c1_alpha"] * np.sum(psi))
+
+
+# ---------------------------------------------------------------------------
+# 3.3  Target term: exponential attraction with a conic far field, damping
+# ---------------------------------------------------------------------------
+
+def _goal_geometry(q: np.ndarray, target_position: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Return rho_g (N,) in m and n_RG = (g - q_i)/rho_g (N, D), with n_RG = 0 at the goal (§1)."""
+    q = np.asarray(q, dtype=float)
+    to_goal = np.asarray(target_position, dtype=float) - q
+    rho_g = np.linalg.norm(to_goal, axis=-1)
+    return rho_g, _unit(to_goal, rho_g)
+
+
+def attraction_peak(term: Term) -> tuple[float, float]:
+    """Return (rho*, f*) for an exponential attraction term (§3.3). rho* in m, f* in m/s^2.
+
+    rho* = s* l_g with s* = ((m-1)/(beta m))^(1/m), the radius of peak force, and f* = f(rho*).
+    For m = 1, s* = 0 (the force is already largest at the goal).
+    """
+    m, beta, l_g = term["m"], term["beta"], term["l_g"]
+    if m < 1.0:
+        raise ValueError("the conic continuation needs m >= 1")
+    s_star = ((m - 1.0) / (beta * m)) ** (1.0 / m)
+    rho_star = s_star * l_g
+    f_star = _well_force(rho_star, term)
+    return rho_star, float(f_star)
+
+
+def _well_force(rho: Any, term: Term) -> Any:
+    """Compute the well's radial force lambda alpha_g beta m rho^(m-1) L^-m exp(-beta (rho/L)^m)."""
+    lam, alpha_g, beta, m, l_g = term["lambda"], term["alpha_g"], term["beta"], term["m"], term["l_g"]
+    rho = np.asarray(rho, dtype=float)
+    return lam * alpha_g * beta * m * rho ** (m - 1.0) * l_g ** (-m) * np.exp(-beta * (rho / l_g) ** m)
+
+
+def _well_potential(rho: Any, term: Term) -> Any:
+    """Compute the corrected well lambda alpha_g [1 - exp(-beta (rho/L)^m)], in m^2/s^2."""
+    lam, alpha_g, beta, m, l_g = term["lambda"], term["alpha_g"], term["beta"], term["m"], term["l_g"]
+    rho = np.asarray(rho, dtype=float)
+    return lam * alpha_g * -np.expm1(-beta * (rho / l_g) ** m)
+
+
+def attraction_magnitude(rho: Any, term: Term) -> Any:
+    """Compute the force magnitude f(rho_g) of §3.3 in m/s^2. Keeps the shape of rho.
+
+    f = lambda alpha_g beta m rho^(m-1) L_g^-m exp(-beta (rho/L_g)^m), replaced by f* = f(rho*)
+    for rho > rho* when term["conic"]. With printed_sign=False the force is f n_RG, and with
+    printed_sign=True it is -f n_RG. f(0) = 0 for m > 1.
+    """
+    rho = np.asarray(rho, dtype=float)
+    f = _well_force(rho, term)
+    if term.get("conic", False):
+        rho_star, f_star = attraction_peak(term)
+        f = np.where(rho > rho_star, f_star, f)
+    return _scalar(np.asarray(f, dtype=float))
+
+
+def attraction_potential(rho: Any, term: Term) -> Any:
+    """Compute the attraction potential U_att(rho_g) of §3.3 in m^2/s^2, so that force = -grad U.
+
+    Corrected (printed_sign=False): U = lambda alpha_g [1 - exp(-beta (rho/L)^m)] for rho <= rho*,
+    continued as U(rho*) + f* (rho - rho*) beyond when conic. Printed sign (the paper's literal
+    U = lambda alpha_g exp(-beta (rho/L)^m)): U_printed = lambda alpha_g - U_corrected, with the
+    same conic continuation, negated.
+    """
+    rho = np.asarray(rho, dtype=float)
+    u = _well_potential(rho, term)
+    if term.get("conic", False):
+        rho_star, f_star = attraction_peak(term)
+        u = np.where(rho > rho_star, _well_potential(rho_star, term) + f_star * (rho - rho_star), u)
+    if term.get("printed_sign", False):
+        u = term["lambda"] * term["alpha_g"] - u
+    return _scalar(np.asarray(u, dtype=float))
+
+
+def exponential_attraction(q: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute F_att,i = f(rho_g,i) n_RG,i (§3.3), or -f n_RG with printed_sign. q: (N, D) -> (N, D), m/s^2.
+
+    The force is 0 at the goal.
+    """
+    rho_g, n_rg = _goal_geometry(q, target_position)
+    sign = -1.0 if term.get("printed_sign", False) else 1.0
+    return sign * np.asarray(attraction_magnitude(rho_g, term))[:, None] * n_rg
+
+
+def exponential_attraction_potential(q: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute U_att(rho_g,i) for each agent (§3.3). q: (N, D). Returns (N,) in m^2/s^2."""
+    rho_g, _ = _goal_geometry(q, target_position)
+    return np.asarray(attraction_potential(rho_g, term), dtype=float)
+
+
+def critical_damping(term: Term) -> float:
+    """Return the default c2_gamma = 2 sqrt(k_near), k_near = lambda alpha_g beta m / L_g^2 (§3.3), in 1/s.
+
+    k_near is the goal stiffness for m = 2.
+    """
+    k_near = term["lambda"] * term["alpha_g"] * term["beta"] * term["m"] / term["l_g"] ** 2
+    return 2.0 * math.sqrt(k_near)
+
+
+def damping(p: np.ndarray, term: Term) -> np.ndarray:
+    """Compute the absolute damping -c2_gamma p_i (§3.3; missing from the paper). p: (N, D) -> (N, D)."""
+    return -term["c2_gamma"] * np.asarray(p, dtype=float)
+
+
+# ---------------------------------------------------------------------------
+# 3.4  Optional target terms: classic attraction, Olfati-Saber gamma-agent
+# ---------------------------------------------------------------------------
+
+def classic_attraction(q: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute the classic attraction F = m xi rho_g^(m-1) n_RG (§3.4, Eqs. 14-15). (N, D); 0 at the goal."""
+    rho_g, n_rg = _goal_geometry(q, target_position)
+    m, xi = term["m"], term["xi"]
+    return (m * xi * rho_g ** (m - 1.0))[:, None] * n_rg
+
+
+def classic_attraction_potential(q: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute the classic attraction potential U = xi rho_g^m (§3.4). Returns (N,)."""
+    rho_g, _ = _goal_geometry(q, target_position)
+    return term["xi"] * rho_g ** term["m"]
+
+
+def gamma_agent(q: np.ndarray, p: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute the gamma-agent u = -c1g sigma1(q_i - g) - c2g p_i with p_r = 0 (§3.4). Returns (N, D)."""
+    z = np.asarray(q, dtype=float) - np.asarray(target_position, dtype=float)
+    return -term["c1_gamma"] * sigma1_vec(z) - term["c2_gamma"] * np.asarray(p, dtype=float)
+
+
+def gamma_agent_potential(q: np.ndarray, target_position: Any, term: Term) -> np.ndarray:
+    """Compute c1g [sqrt(1 + ||q_i - g||^2) - 1], whose -grad is the gamma-agent's c1g part. Returns (N,)."""
+    z = np.asarray(q, dtype=float) - np.asarray(target_position, dtype=float)
+    return term["c1_gamma"] * (np.sqrt(1.0 + np.sum(z * z, axis=-1)) - 1.0)
+
+
+# ---------------------------------------------------------------------------
+# 3.2  Obstacle term: exponential repulsion and the velocity term
+# ---------------------------------------------------------------------------
+
+def _obstacle_arrays(obstacles: Obstacles, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return obstacle centres (M, D) and radii (M,) from the list of disc dicts."""
+    for ob in obstacles:
+        if ob.get("type", "disc") != "disc":
+            raise ValueError(f"unsupported obstacle type {ob.get('type')!r}")
+    centres = np.array([ob["centre"] for ob in obstacles], dtype=float).reshape(-1, dim)
+    radii = np.array([ob["radius"] for ob in obstacles], dtype=float)
+    return centres, radii
+
+
+def _obstacle_geometry(q: np.ndarray, obstacles: Obstacles):
+    """Return rho (N, M) in m, a_hat = (q_i - o_k)/rho (N, M, D) (0 at a centre), and radii (M,) (§1)."""
+    q = np.asarray(q, dtype=float)
+    centres, radii = _obstacle_arrays(obstacles, q.shape[-1])
+    away = q[:, None, :] - centres[None, :, :]
+    rho = np.linalg.norm(away, axis=-1)
+    return rho, _unit(away, rho), radii
+
+
+def repulsion_length(radius: Any, term: Term) -> Any:
+    """Return L_o,k (§3.2): term["l_o"] if given, else R_k / s_p with s_p = ((n-1)/(gamma n))^(1/n), in m.
+
+    This choice puts the force peak on the obstacle surface. For n = 2, gamma = 2, L_o = 2 R.
+    """
+    if term.get("l_o") is not None:
+        return _scalar(np.full(np.shape(radius), float(term["l_o"])))
+    n, gamma = term["n"], term["gamma"]
+    s_p = ((n - 1.0) / (gamma * n)) ** (1.0 / n)
+    return _scalar(np.asarray(radius, dtype=float) / s_p)
+
+
+def repulsion_magnitude(rho: Any, radius: Any, term: Term) -> Any:
+    """Compute the repulsion magnitude of §3.2 (paper Eq. 24, corrected), in m/s^2.
+
+    f_rep(rho_k) = lambda alpha_o gamma n rho^(n-1) L^-n exp(-gamma (rho/L)^n).
+
+    The force is f_rep a_hat. f_rep(0) = 0 for n > 1.
+    """
+    lam, alpha_o, gamma, n = term["lambda"], term["alpha_o"], term["gamma"], term["n"]
+    rho = np.asarray(rho, dtype=float)
+    big_l = np.asarray(repulsion_length(radius, term), dtype=float)
+    return _scalar(lam * alpha_o * gamma * n * rho ** (n - 1.0) * big_l ** (-n)
+                   * np.exp(-gamma * (rho / big_l) ** n))
+
+
+def repulsion_potential(rho: Any, radius: Any, term: Term) -> Any:
+    """Compute U_rep(rho_k) = lambda alpha_o exp(-gamma (rho/L)^n) (§3.2), in m^2/s^2.
+
+    It equals lambda alpha_o at the centre.
+    """
+    rho = np.asarray(rho, dtype=float)
+    big_l = np.asarray(repulsion_length(radius, term), dtype=float)
+    return _scalar(term["lambda"] * term["alpha_o"] * np.exp(-term["gamma"] * (rho / big_l) ** term["n"]))
+
+
+def exponential_repulsion(q: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute sum_k F_rep,k = sum_k f_rep(rho_k) a_hat_k (§3.2). q: (N, D) -> (N, D), m/s^2.
+
+    The force is 0 at an obstacle centre.
+    """
+    rho, a_hat, radii = _obstacle_geometry(q, obstacles)
+    f = np.asarray(repulsion_magnitude(rho, radii[None, :], term))
+    return np.sum(f[..., None] * a_hat, axis=1)
+
+
+def exponential_repulsion_potential(q: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute sum_k U_rep,k(q_i) for each agent (§3.2). Returns (N,) in m^2/s^2."""
+    rho, _, radii = _obstacle_geometry(q, obstacles)
+    return np.sum(np.asarray(repulsion_potential(rho, radii[None, :], term)), axis=1)
+
+
+def velocity_repulsion(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute sum_k F_v,k (§3.2, the "F_rep generated by AUV speed"). q, p: (N, D). Returns (N, D).
+
+    F_v,k = k_v w_k max(0, -p_i . a_hat_k) a_hat_k, with
+    w_k = min(1, exp(-gamma [(rho_k/L)^n - (R_k/L)^n])). The term is dissipative: it only
+    cancels velocity directed toward the obstacle. It is 0 at a centre, where a_hat = 0.
+    """
+    rho, a_hat, radii = _obstacle_geometry(q, obstacles)
+    gamma, n = term["gamma"], term["n"]
+    big_l = np.asarray(repulsion_length(radii, term), dtype=float)[None, :]
+    w = np.minimum(1.0, np.exp(-gamma * ((rho / big_l) ** n - (radii[None, :] / big_l) ** n)))
+    approach = np.maximum(0.0, -np.einsum("nmd,nd->nm", a_hat, np.asarray(p, dtype=float)))
+    return np.sum((term["k_v"] * w * approach)[..., None] * a_hat, axis=1)
+
+
+# ---------------------------------------------------------------------------
+# 3.4  Classic repulsions: (K) Khatib, (S) paper-literal Eq. 17, (G) Ge-Cui
+# ---------------------------------------------------------------------------
+# rho is the distance to the obstacle centre. These fields are singular at rho = 0, an obstacle
+# centre, where the model defines no value (U -> infinity). Evaluating them there gives inf/nan
+# with a NumPy RuntimeWarning. At the goal (rho_g = 0) they are finite.
+
+def khatib_repulsion(q: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute (K) F = eta (1/rho - 1/rho0) rho^-2 a_hat for rho <= rho0, else 0 (§3.4). (N, D).
+
+    The force is summed over obstacles.
+    """
+    rho, a_hat, _ = _obstacle_geometry(q, obstacles)
+    eta, rho0 = term["eta"], term["rho0"]
+    mag = np.where(rho <= rho0, eta * (1.0 / rho - 1.0 / rho0) / rho ** 2, 0.0)
+    return np.sum(mag[..., None] * a_hat, axis=1)
+
+
+def khatib_potential(q: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute (K) U = 1/2 eta (1/rho - 1/rho0)^2 for rho <= rho0, else 0 (§3.4), summed. Returns (N,)."""
+    rho, _, _ = _obstacle_geometry(q, obstacles)
+    eta, rho0 = term["eta"], term["rho0"]
+    return np.sum(np.where(rho <= rho0, 0.5 * eta * (1.0 / rho - 1.0 / rho0) ** 2, 0.0), axis=1)
+
+
+def paper_literal_repulsion(q: np.ndarray, obstacles: Obstacles, target_position: Any,
+                            term: Term) -> np.ndarray:
+    """Compute (S) the paper-literal Eq. 17 with rho0 := rho_g (§3.4). Returns (N, D).
+
+    F = eta (1/rho - 1/rho_g)(a_hat/rho^2 + n_RG/rho_g^2) for rho < rho_g, else 0.
+    """
+    rho, a_hat, _ = _obstacle_geometry(q, obstacles)
+    rho_g, n_rg = _goal_geometry(q, target_position)
+    inside = rho < rho_g[:, None]                  # empty when the AUV is at the goal (rho_g = 0)
+    inv_g = _inverse(rho_g)[:, None]               # 1/rho_g, only used where inside
+    k = np.where(inside, term["eta"] * (1.0 / rho - inv_g), 0.0)[..., None]
+    return np.sum(k * (a_hat / rho[..., None] ** 2 + (n_rg * inv_g ** 2)[:, None, :]), axis=1)
+
+
+def paper_literal_potential(q: np.ndarray, obstacles: Obstacles, target_position: Any,
+                            term: Term) -> np.ndarray:
+    """Compute (S) U = 1/2 eta (1/rho - 1/rho_g)^2 for rho < rho_g, else 0 (§3.4). Returns (N,)."""
+    rho, _, _ = _obstacle_geometry(q, obstacles)
+    rho_g = _goal_geometry(q, target_position)[0]
+    inv_g = _inverse(rho_g)[:, None]
+    return np.sum(np.where(rho < rho_g[:, None], 0.5 * term["eta"] * (1.0 / rho - inv_g) ** 2, 0.0), axis=1)
+
+
+def ge_cui_repulsion(q: np.ndarray, obstacles: Obstacles, target_position: Any, term: Term) -> np.ndarray:
+    """Compute (G) the Ge-Cui repulsion for rho <= rho0 (§3.4). Returns (N, D).
+
+    F = eta (1/rho - 1/rho0)(rho_g^kappa / rho^2) a_hat
+        + (kappa/2) eta (1/rho - 1/rho0)^2 rho_g^(kappa-1) n_RG.
+    """
+    rho, a_hat, _ = _obstacle_geometry(q, obstacles)
+    rho_g, n_rg = _goal_geometry(q, target_position)
+    rho_g = rho_g[:, None]
+    eta, rho0, kappa = term["eta"], term["rho0"], term["kappa"]
+    inside = (rho <= rho0)[..., None]
+    x = (1.0 / rho - 1.0 / rho0)[..., None]
+    radial = eta * x * (rho_g ** kappa / rho ** 2)[..., None] * a_hat
+    goalward = 0.5 * kappa * eta * x ** 2 * (rho_g ** (kappa - 1.0))[..., None] * n_rg[:, None, :]
+    return np.sum(np.where(inside, radial + goalward, 0.0), axis=1)
+
+
+def ge_cui_potential(q: np.ndarray, obstacles: Obstacles, target_position: Any, term: Term) -> np.ndarray:
+    """Compute (G) U = 1/2 eta (1/rho - 1/rho0)^2 rho_g^kappa for rho <= rho0, else 0 (§3.4). (N,)."""
+    rho, _, _ = _obstacle_geometry(q, obstacles)
+    rho_g = _goal_geometry(q, target_position)[0][:, None]
+    eta, rho0, kappa = term["eta"], term["rho0"], term["kappa"]
+    u = 0.5 * eta * (1.0 / rho - 1.0 / rho0) ** 2 * rho_g ** kappa
+    return np.sum(np.where(rho <= rho0, u, 0.0), axis=1)
+
+
+# ---------------------------------------------------------------------------
+# 3.4  Olfati-Saber beta-agents
+# ---------------------------------------------------------------------------
+
+def beta_agents(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
+    """Compute the beta-agent obstacle term of §3.4 (Olfati-Saber, disc obstacles). q, p: (N, D) -> (N, D).
+
+    For each obstacle: mu = R/rho, P = I - a_hat a_hat^T, q_hat = mu q_i + (1-mu) o_k (closest
+    surface point) and p_hat = mu P p_i. Then
+    u = c1b sum phi_beta(||q_hat - q_i||_sigma) n_hat + c2b sum b_k (p_hat - p_i), summed over
+    the k with ||q_hat - q_i|| < r', where n_hat = sigma_eps(q_hat - q_i),
+    b_k = rho_h(||q_hat - q_i||_sigma / d_beta) and d_beta = ||d'||_sigma.
+    """
+    q = np.asarray(q, dtype=float)
+    p = np.asarray(p, dtype=float)
+    eps, h = term["epsilon"], term["h"]
+    d_beta = float(sigma_norm_scalar(term["d_prime"], eps))
+    rho, a_hat, radii = _obstacle_geometry(q, obstacles)
+    centres, _ = _obstacle_arrays(obstacles, q.shape[-1])
+
+    mu = radii[None, :] / rho                                               # (N, M)
+    q_hat = mu[..., None] * q[:, None, :] + (1.0 - mu[..., None]) * centres[None, :, :]
+    p_along = np.einsum("nmd,nd->nm", a_hat, p)[..., None] * a_hat           # (a a^T) p
+    p_hat = mu[..., None] * (p[:, None, :] - p_along)                       # mu P p
+    diff = q_hat - q[:, None, :]                                            # (N, M, D)
+    active = np.linalg.norm(diff, axis=-1) < term["r_prime"]
+    z = np.asarray(sigma_norm(diff, eps))
+    grad_w = np.where(active, np.asarray(phi_beta(z, d_beta, h)), 0.0)[..., None]
+    cons_w = np.where(active, np.asarray(bump(z / d_beta, h)), 0.0)[..., None]
+    gradient_part = np.sum(grad_w * sigma_grad(diff, eps), axis=1)
+    consensus_part = np.sum(cons_w * (p_hat - p[:, None, :]), axis=1)
+    return term["c1_beta"] * gradient_part + term["c2_beta"] * consensus_part
+
+
+# ---------------------------------------------------------------------------
+# 3    The control law and 2  the integrator
+# ---------------------------------------------------------------------------
+
+def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: Term) -> np.ndarray:
+    """Compute one term's contribution to u, dispatching on term["type"] (interface note). (N, D)."""
+    kind = term["type"]
+    goal = spec.get("target", {}).get("position")
+    obstacles = spec.get("obstacles", [])
+    if kind == "formation":
+        return formation(q, p, term)
+    if kind == "exponential_attraction":
+        return exponential_attraction(q, goal, term)
+    if kind == "classic_attraction":
+        return classic_attraction(q, goal, term)
+    if kind == "gamma_agent":
+        return gamma_agent(q, p, goal, term)
+    if kind == "damping":
+        return damping(p, term)
+    if kind == "exponential_repulsion":
+        return exponential_repulsion(q, obstacles, term)
+    if kind == "velocity_repulsion":
+        return velocity_repulsion(q, p, obstacles, term)
+    if kind == "khatib_repulsion":
+        return khatib_repulsion(q, obstacles, term)
+    if kind == "paper_literal_repulsion":
+        return paper_literal_repulsion(q, obstacles, goal, term)
+    if kind == "ge_cui_repulsion":
+        return ge_cui_repulsion(q, obstacles, goal, term)
+    if kind == "beta_agents":
+        return beta_agents(q, p, obstacles, term)
+    raise ValueError(f"unknown term type {kind!r}")
+
+
+def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any]) -> np.ndarray:
+    """Compute u_i as the sum of spec["terms"] in list order (§3, Eq. 1). Returns (N, D), m/s^2.
+
+    Eq. 1 reads u = u^alpha + u^o + u^gamma.
+    """
+    q = np.asarray(q, dtype=float)
+    p = np.asarray(p, dtype=float)
+    u = np.zeros_like(q)
+    for term in spec.get("terms", []):
+        u = u + _term_control(q, p, spec, term)
+    return u
+
+
+def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int,
+             record_every: int = 1) -> dict[str, np.ndarray]:
+    """Integrate q' = p, p' = u with semi-implicit Euler for `steps` steps (§2).
+
+    Each step: u_k = u(q_k, p_k); p_{k+1} = p_k + dt u_k; then, if spec["v_max"] is set,
+    p_{k+1} <- v_max p_{k+1}/||p_{k+1}|| where ||p_{k+1}|| > v_max; then q_{k+1} = q_k + dt p_{k+1}.
+    Frames are kept at steps 0, k, 2k, ... <= steps (k = record_every). Each frame holds q, p
+    and u = u(q, p) at that frame's state.
+
+    Returns a dict with "t" (T,) in s and "q", "p", "u" (T, N, D).
+    """
+    if record_every < 1:
+        raise ValueError("record_every must be >= 1")
+    dt = float(spec["dt"])
+    v_max = spec.get("v_max")
+    q = np.array(q0, dtype=float)
+    p = np.array(p0, dtype=float)
+    frames = list(range(0, steps + 1, record_every))
+    out = {key: np.empty((len(frames),) + q.shape) for key in ("q", "p", "u")}
+    out["t"] = np.array(frames, dtype=float) * dt
+    frame = 0
+    for k in range(steps + 1):
+        u = control(q, p, spec)
+        if k % record_every == 0:
+            out["q"][frame], out["p"][frame], out["u"][frame] = q, p, u
+            frame += 1
+        if k == steps:
+            break
+        p = p + dt * u
+        if v_max is not None:
+            speed = np.linalg.norm(p, axis=-1, keepdims=True)
+            p = np.where(speed > v_max, v_max * _unit(p, speed[..., 0]), p)
+        q = q + dt * p
+    return out
+
+
+# ---------------------------------------------------------------------------
+# 4    Scenario and the reference parameter set R1
+# ---------------------------------------------------------------------------
+
+PAPER_OBSTACLE_CENTRES = ((80.0, 100.0), (100.0, 100.0), (120.0, 100.0),
+                          (180.0, 200.0), (200.0, 150.0), (240.0, 200.0))   # m, paper
+PAPER_VX0 = (16.509, 8.065, 13.032, 3.049, 6.798, 0.386, 15.366, 9.158, 0.871, 1.991)   # m/s, paper
+PAPER_VY0 = (9.138, 12.176, 4.935, 8.590, 8.599, 0.980, 8.098, 9.565, 13.156, 14.539)   # m/s, paper
+R1_DURATION = 250.0   # s [assumed]
+
+
+def paper_initial_state() -> tuple[np.ndarray, np.ndarray]:
+    """Return (q0, p0), each (10, 2), for §4 variant A.
+
+    Positions are q_i = (10 + 7 (i mod 5), 10 + 7 floor(i/5)) m for i = 0..9, an [assumed] 5x2 grid
+    at spacing d. Velocities are the paper's V_x0, V_y0 in m/s.
+    """
+    i = np.arange(10)
+    q0 = np.stack([10.0 + 7.0 * (i % 5), 10.0 + 7.0 * (i // 5)], axis=1)
+    p0 = np.stack([np.array(PAPER_VX0), np.array(PAPER_VY0)], axis=1)
+    return q0, p0
+
+
+def decelerate_b(p: np.ndarray) -> np.ndarray:
+    """Return variant B (§4): each speed reduced by 0.8 m/s with the direction kept.
+
+    p_i <- p_i max(0, ||p_i|| - 0.8)/||p_i||. Shape (N, D).
+    """
+    p = np.asarray(p, dtype=float)
+    speed = np.linalg.norm(p, axis=-1)
+    return np.maximum(0.0, speed - 0.8)[:, None] * _unit(p, speed)
+
+
+def decelerate_c(p: np.ndarray) -> np.ndarray:
+    """Return variant C (§4): p_i <- 0.8 p_i. Shape (N, D)."""
+    return 0.8 * np.asarray(p, dtype=float)
+
+
+def r1_spec(obstacle_radius: float = 5.0) -> dict[str, Any]:
+    """Return the world spec for parameter set R1 (§4), using this project's own [assumed]/[tuned] values.
+
+    The paper gives the obstacle centres, alpha_g = 5, beta = 0.5, m = 2, alpha_o = 1 and gamma = 2.
+    Everything else is this project's choice, not the paper's: R = 5 m, goal (300, 300) m,
+    R_safe = 20 m, dt = 0.02 s, no v_max, the alpha-term constants and gains, L_g = 150 m, n = 2,
+    L_o = 2R, k_v = 4 1/s, lambda = 50 m^2/s^2 and the critical c2_gamma.
+    """
+    attraction = {"type": "exponential_attraction", "lambda": 50.0, "alpha_g": 5.0, "beta": 0.5,
+                  "m": 2.0, "l_g": 150.0, "conic": True, "printed_sign": False}
+    return {
+        "dim": 2,
+        "dt": 0.02,
+        "v_max": None,
+        "target": {"position": [300.0, 300.0], "safe_radius": 20.0},
+        "obstacles": [{"type": "disc", "centre": list(c), "radius": obstacle_radius}
+                      for c in PAPER_OBSTACLE_CENTRES],
+        "terms": [
+            {"type": "formation", "c1_alpha": 0.5, "c2_alpha": math.sqrt(2.0), "epsilon": 0.1,
+             "d": 7.0, "r": 8.4, "h": 0.2, "a": 5.0, "b": 5.0},
+            {"type": "exponential_repulsion", "lambda": 50.0, "alpha_o": 1.0, "gamma": 2.0,
+             "n": 2.0, "l_o": None},
+            {"type": "velocity_repulsion", "k_v": 4.0, "gamma": 2.0, "n": 2.0, "l_o": None},
+            attraction,
+            {"type": "damping", "c2_gamma": critical_damping(attraction)},
+        ],
+    }

@@ -1,0 +1,311 @@
+"""Scenarios: a typed, validated description of one experiment, read from and written to TOML.
+
+A scenario holds the initial swarm, the target, the obstacles, the control law (a list of terms, see
+:mod:`shoal.terms`), the integrator and the provenance of its values. Units are SI: m, s, m/s, m/s².
+
+Structure and types are checked here; value ranges are checked by the engine, whose error keys are
+mapped back to the scenario's keys, so each range is defined once.
+"""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import tomlkit
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from shoal import _core
+from shoal.errors import ScenarioError
+from shoal.terms import Term
+
+BUILTIN_DIR = Path(__file__).parent / "scenarios"
+
+Provenance = Literal["paper", "assumed", "tuned", "derived"]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_assignment=True)
+
+
+class Integrator(_Model):
+    """Semi-implicit Euler: p += dt·u, optional cap ‖p‖ ≤ v_max, q += dt·p."""
+
+    dt: float = Field(0.02, description="time step (s), > 0")
+    duration: float = Field(description="simulated time (s), > 0; steps = round(duration / dt)")
+    v_max: float | None = Field(None, description="speed cap (m/s), > 0, or none")
+    record_every: int = Field(1, ge=1, description="record every k-th step (steps), ≥ 1")
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration / self.dt))
+
+
+class Target(_Model):
+    position: list[float] = Field(description="target g (m), D coordinates")
+    safe_radius: float = Field(description="radius of the safe area around g (m), > 0")
+
+
+class Disc(_Model):
+    """A disc (2-D) or sphere (3-D) obstacle."""
+
+    type: Literal["disc"] = "disc"
+    centre: list[float] = Field(description="centre o_k (m), D coordinates")
+    radius: float = Field(description="radius R_k (m), > 0")
+
+
+class Grid(_Model):
+    """Agents on a rectangular grid, filled row by row: agent i at origin + spacing·(i mod columns, i // columns)."""
+
+    origin: list[float] = Field(description="position of agent 0 (m)")
+    spacing: float = Field(gt=0, description="grid spacing (m), > 0")
+    columns: int = Field(ge=1, description="agents per row, ≥ 1")
+    count: int = Field(ge=1, description="number of agents, ≥ 1")
+
+
+class Agents(_Model):
+    """The initial swarm: explicit positions or a grid; velocities (zero if absent) with optional speed changes."""
+
+    positions: list[list[float]] | None = Field(None, description="initial positions (m), N × D")
+    grid: Grid | None = None
+    velocities: list[list[float]] | None = Field(None, description="initial velocities (m/s), N × D; zero if absent")
+    speed_offset: float = Field(
+        0.0, description="added to every initial speed, direction kept, floored at 0 (m/s): -0.8 is the paper's deceleration"
+    )
+    speed_scale: float = Field(1.0, ge=0, description="multiplies every initial velocity, ≥ 0")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> Agents:
+        if (self.positions is None) == (self.grid is None):
+            raise ValueError("give exactly one of agents.positions and agents.grid")
+        if self.positions is not None and not self.positions:
+            raise ValueError("agents.positions is empty: a scenario needs at least one agent")
+        return self
+
+    def initial_positions(self, dim: int) -> np.ndarray:
+        """(N, D) positions in m."""
+        if self.positions is not None:
+            return np.array(self.positions, dtype=float).reshape(len(self.positions), -1)
+        g = self.grid
+        i = np.arange(g.count)
+        offsets = np.zeros((g.count, dim))
+        offsets[:, 0] = i % g.columns
+        offsets[:, 1] = i // g.columns
+        return np.asarray(g.origin, dtype=float) + g.spacing * offsets
+
+    def initial_velocities(self, n: int, dim: int) -> np.ndarray:
+        """(N, D) velocities in m/s after the speed offset and scale."""
+        p = np.zeros((n, dim)) if self.velocities is None else np.array(self.velocities, dtype=float)
+        if self.speed_offset != 0.0:
+            speed = np.linalg.norm(p, axis=1, keepdims=True)
+            factor = np.divide(np.maximum(0.0, speed + self.speed_offset), speed, out=np.zeros_like(speed), where=speed > 0)
+            p = p * factor
+        return p * self.speed_scale
+
+
+class ControllerSpec(_Model):
+    terms: list[Term] = Field(description="u_i = sum of the terms, in this order")
+
+
+class Scenario(_Model):
+    """One experiment. ``Scenario.load("paper")`` reads a built-in; ``Scenario.load("my.toml")`` a file."""
+
+    name: str
+    description: str = ""
+    dim: Literal[2, 3] = 2
+    seed: int = Field(0, description="seed of every random choice the scenario makes")
+    integrator: Integrator
+    target: Target
+    obstacles: list[Disc] = []
+    agents: Agents
+    controller: ControllerSpec
+    provenance: dict[str, Provenance] = Field(
+        default_factory=dict,
+        description="where each value comes from: the paper, this project's assumption, tuning, or derived",
+    )
+
+    # ---- construction -------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, source: str | Path) -> Scenario:
+        """A built-in scenario by name, or a TOML file by path. Raises ScenarioError on bad input."""
+        path = Path(source)
+        if not path.suffix and (BUILTIN_DIR / f"{source}.toml").exists():
+            path = BUILTIN_DIR / f"{source}.toml"
+        if not path.exists():
+            known = ", ".join(builtin_names())
+            raise ScenarioError(str(source), None, None, f"no such file or built-in scenario (built-ins: {known})")
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(str(path), None, None, f"not valid TOML: {e}") from None
+        return cls.from_dict(data, source=str(path))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "<scenario>") -> Scenario:
+        try:
+            scenario = cls.model_validate(data)
+        except ValidationError as e:
+            raise ScenarioError.from_validation(source, e, data) from None
+        scenario.check(source)
+        return scenario
+
+    def with_changes(self, **changes: Any) -> Scenario:
+        """A copy with dotted keys replaced, e.g. ``with_changes(**{"obstacles[0].radius": 10.0})``."""
+        data = self.to_dict()
+        for key, value in changes.items():
+            set_key(data, key, value)
+        return Scenario.from_dict(data, source=f"{self.name} (changed)")
+
+    # ---- checks -------------------------------------------------------------------------------------
+    def check(self, source: str = "<scenario>") -> None:
+        """Checks what types cannot: dimensions, ranges (through the engine) and the initial state."""
+        d = self.dim
+        for key, point in [("target.position", self.target.position)] + [
+            (f"obstacles[{k}].centre", o.centre) for k, o in enumerate(self.obstacles)
+        ]:
+            if len(point) != d:
+                raise ScenarioError(source, key, point, f"must have {d} coordinates (dim = {d})")
+        if self.agents.grid is not None and len(self.agents.grid.origin) != d:
+            raise ScenarioError(source, "agents.grid.origin", self.agents.grid.origin, f"must have {d} coordinates")
+        for name in ("positions", "velocities"):
+            rows = getattr(self.agents, name)
+            for i, row in enumerate(rows or []):
+                if len(row) != d:
+                    raise ScenarioError(source, f"agents.{name}[{i}]", row, f"must have {d} coordinates")
+        n = len(self.agents.positions) if self.agents.positions is not None else self.agents.grid.count
+        if self.agents.velocities is not None and len(self.agents.velocities) != n:
+            raise ScenarioError(
+                source, "agents.velocities", f"{len(self.agents.velocities)} rows", f"must have one row per agent ({n})"
+            )
+        if self.integrator.steps < 1:
+            raise ScenarioError(source, "integrator.duration", self.integrator.duration, "must be at least one time step")
+        q, p = self.initial_state()
+        try:
+            _core.validate(self.world_json(), q, p)
+        except _core.ParameterError as e:
+            _, key, value, reason = e.args
+            raise ScenarioError(source, engine_key(key), value, reason) from None
+
+    # ---- what the engine consumes ---------------------------------------------------------------------
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, p), each (N, D): positions in m and velocities in m/s."""
+        q = self.agents.initial_positions(self.dim)
+        return np.ascontiguousarray(q), np.ascontiguousarray(self.agents.initial_velocities(len(q), self.dim))
+
+    def world(self) -> dict[str, Any]:
+        """The world description the engine and :mod:`shoal.reference` consume."""
+        return {
+            "dim": self.dim,
+            "dt": self.integrator.dt,
+            "v_max": self.integrator.v_max,
+            "target": self.target.model_dump(),
+            "obstacles": [o.model_dump() for o in self.obstacles],
+            "terms": [t.model_dump(by_alias=True) for t in self.controller.terms],
+        }
+
+    def world_json(self) -> str:
+        return json.dumps(self.world())
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.initial_state()[0])
+
+    # ---- TOML out -------------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return self.model_dump(by_alias=True, exclude_none=True)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML, every value with a known provenance marked by a trailing comment."""
+        data = self.to_dict()
+        provenance = data.pop("provenance", {})
+        doc = tomlkit.document()
+        doc.add(tomlkit.comment(f"Shoal scenario '{self.name}'. SI units: m, s, m/s, m/s²."))
+        if provenance:
+            doc.add(tomlkit.comment("Trailing comments give each value's source: the paper, or Shoal's own choice"))
+            doc.add(tomlkit.comment("(assumed, tuned or derived); docs/paper.md explains each."))
+        _fill(doc, data, "", provenance)
+        if provenance:
+            table = tomlkit.table()
+            for key, value in provenance.items():
+                table.add(key, value)
+            doc.add("provenance", table)
+        return tomlkit.dumps(doc)
+
+    def assumed_keys(self) -> list[str]:
+        return [k for k, v in self.provenance.items() if v != "paper"]
+
+
+def _fill(container: Any, data: dict[str, Any], prefix: str, provenance: dict[str, str]) -> None:
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            table = tomlkit.table()
+            if path in provenance:
+                table.comment(f"[{provenance[path]}]")
+            _fill(table, value, f"{path}.", provenance)
+            container.add(key, table)
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            array = tomlkit.aot()
+            for k, item in enumerate(value):
+                table = tomlkit.table()
+                _fill(table, item, f"{path}[{k}].", provenance)
+                array.append(table)
+            container.add(key, array)
+        else:
+            item = tomlkit.item(value)
+            if path in provenance:
+                item.comment(f"[{provenance[path]}]")
+            container.add(key, item)
+
+
+def engine_key(key: str) -> str:
+    """Maps an engine error key (world description) to the scenario key it came from."""
+    for engine, scenario in (("terms", "controller.terms"), ("dt", "integrator.dt"), ("v_max", "integrator.v_max")):
+        if key == engine or key.startswith(engine + "[") or key.startswith(engine + "."):
+            return scenario + key[len(engine) :]
+    return key
+
+
+def _split(key: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for part in key.split("."):
+        while "[" in part:
+            head, rest = part.split("[", 1)
+            if head:
+                parts.append(head)
+            index, part = rest.split("]", 1)
+            parts.append(int(index))
+        if part:
+            parts.append(part)
+    return parts
+
+
+def _walk(data: Any, parts: list[str | int], key: str) -> Any:
+    for part in parts:
+        try:
+            data = data[part]
+        except (KeyError, IndexError, TypeError):
+            raise KeyError(key) from None
+    return data
+
+
+def get_key(data: Any, key: str) -> Any:
+    """The value at a dotted key such as ``controller.terms[0].c1_alpha``; KeyError if absent."""
+    return _walk(data, _split(key), key)
+
+
+def set_key(data: Any, key: str, value: Any) -> None:
+    """Replaces the value at an existing dotted key; KeyError if it does not exist."""
+    parts = _split(key)
+    parent = _walk(data, parts[:-1], key)
+    _walk(parent, parts[-1:], key)
+    parent[parts[-1]] = value
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
+
+

@@ -1,0 +1,142 @@
+"""The terms of the control law ``u_i = Σ terms``, as scenario data (``[[controller.terms]] type = "..."``).
+
+Each field is named after the paper's symbol and states its unit and valid range; the engine enforces
+the ranges. Forces are accelerations (m/s²): the vehicles are unit-mass double integrators.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Term(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, populate_by_name=True)
+
+
+class Formation(_Term):
+    """Olfati-Saber's α-lattice term (paper Eq. 12, corrected)."""
+
+    type: Literal["formation"] = "formation"
+    c1_alpha: float = Field(description="gradient gain c1α, ≥ 0: stiffness of the lattice")
+    c2_alpha: float = Field(description="velocity-consensus gain c2α (1/s), ≥ 0")
+    epsilon: float = Field(0.1, description="σ-norm parameter ε, in (0, 1]")
+    d: float = Field(description="lattice spacing d (m), 0 < d < r")
+    r: float = Field(description="interaction range r (m), > d")
+    h: float = Field(0.2, description="bump-function knee h, in (0, 1)")
+    a: float = Field(5.0, description="action-function a, 0 < a ≤ b")
+    b: float = Field(5.0, description="action-function b, ≥ a")
+
+
+class ExponentialAttraction(_Term):
+    """U = λα_g[1 − exp(−β(ρ_g/L_g)^m)], with a constant-magnitude (conic) far field beyond the force peak."""
+
+    type: Literal["exponential_attraction"] = "exponential_attraction"
+    lambda_: float = Field(alias="lambda", description="potential scale λ (m²/s²), > 0")
+    alpha_g: float = Field(description="amplitude α_g, > 0")
+    beta: float = Field(description="exponent coefficient β, > 0")
+    m: float = Field(2.0, description="shape exponent m, ≥ 1")
+    l_g: float = Field(description="length scale L_g (m), > 0")
+    conic: bool = Field(True, description="constant force f* beyond the peak ρ* = L_g((m−1)/(βm))^(1/m)")
+    printed_sign: bool = Field(False, description="the paper's sign as printed (pushes away from the target)")
+
+
+class ClassicAttraction(_Term):
+    """U = ξρ_g^m, F = mξρ_g^(m−1) n_RG (paper Eqs. 14–15)."""
+
+    type: Literal["classic_attraction"] = "classic_attraction"
+    xi: float = Field(description="target coefficient ξ (m^(2−m)/s²), > 0")
+    m: float = Field(2.0, description="shape exponent m, ≥ 1")
+
+
+class GammaAgent(_Term):
+    """Olfati-Saber's γ-agent: u = −c1γ σ1(q_i − g) − c2γ p_i."""
+
+    type: Literal["gamma_agent"] = "gamma_agent"
+    c1_gamma: float = Field(description="position gain c1γ (m/s²), ≥ 0")
+    c2_gamma: float = Field(description="velocity gain c2γ (1/s), ≥ 0")
+
+
+class Damping(_Term):
+    """Absolute damping −c2γ p_i (missing from the paper)."""
+
+    type: Literal["damping"] = "damping"
+    c2_gamma: float = Field(description="damping rate c2γ (1/s), ≥ 0; critical for the target well: 2√(λα_gβm)/L_g")
+
+
+class ExponentialRepulsion(_Term):
+    """U = λα_o exp(−γ(ρ_k/L_o,k)^n) around each obstacle centre."""
+
+    type: Literal["exponential_repulsion"] = "exponential_repulsion"
+    lambda_: float = Field(alias="lambda", description="potential scale λ (m²/s²), > 0")
+    alpha_o: float = Field(description="amplitude α_o, > 0")
+    gamma: float = Field(description="exponent coefficient γ, > 0")
+    n: float = Field(2.0, description="shape exponent n, > 1")
+    l_o: float | None = Field(None, description="length scale L_o (m), > 0; absent: R_k/s_p, the force peak on the surface")
+
+
+class VelocityRepulsion(_Term):
+    """F_v = k_v w_k max(0, −p_i·â_k) â_k: brakes an AUV closing on an obstacle."""
+
+    type: Literal["velocity_repulsion"] = "velocity_repulsion"
+    k_v: float = Field(description="gain k_v (1/s), ≥ 0")
+    gamma: float = Field(2.0, description="profile coefficient γ, > 0")
+    n: float = Field(2.0, description="profile exponent n, > 1")
+    l_o: float | None = Field(None, description="length scale L_o (m), > 0; absent: R_k/s_p")
+
+
+class KhatibRepulsion(_Term):
+    """Khatib: U = ½η(1/ρ − 1/ρ0)² for ρ ≤ ρ0."""
+
+    type: Literal["khatib_repulsion"] = "khatib_repulsion"
+    eta: float = Field(description="gain η (m³/s²), > 0")
+    rho0: float = Field(description="influence distance from the centre ρ0 (m), > 0")
+
+
+class PaperLiteralRepulsion(_Term):
+    """The paper's Eq. 17 read literally, ρ0 := ρ_g."""
+
+    type: Literal["paper_literal_repulsion"] = "paper_literal_repulsion"
+    eta: float = Field(description="gain η (m³/s²), > 0")
+
+
+class GeCuiRepulsion(_Term):
+    """Ge–Cui: U = ½η(1/ρ − 1/ρ0)² ρ_g^κ for ρ ≤ ρ0."""
+
+    type: Literal["ge_cui_repulsion"] = "ge_cui_repulsion"
+    eta: float = Field(description="gain η, > 0")
+    rho0: float = Field(description="influence distance from the centre ρ0 (m), > 0")
+    kappa: float = Field(description="goal-distance exponent κ, > 0")
+
+
+class BetaAgents(_Term):
+    """Olfati-Saber's β-agents: a virtual agent on each obstacle's surface repels the AUV."""
+
+    type: Literal["beta_agents"] = "beta_agents"
+    c1_beta: float = Field(description="gradient gain c1β, ≥ 0 (keep above c1α)")
+    c2_beta: float = Field(description="velocity gain c2β (1/s), ≥ 0")
+    d_prime: float = Field(description="desired distance to the surface d′ (m), > 0")
+    r_prime: float = Field(description="obstacle interaction range r′ (m), > 0")
+    h: float = Field(0.9, description="bump-function knee h, in (0, 1)")
+    epsilon: float = Field(0.1, description="σ-norm parameter ε, in (0, 1]")
+
+
+Term = Annotated[
+    Union[
+        Formation,
+        ExponentialAttraction,
+        ClassicAttraction,
+        GammaAgent,
+        Damping,
+        ExponentialRepulsion,
+        VelocityRepulsion,
+        KhatibRepulsion,
+        PaperLiteralRepulsion,
+        GeCuiRepulsion,
+        BetaAgents,
+    ],
+    Field(discriminator="type"),
+]
+
+TERM_TYPES = {cls.model_fields["type"].default for cls in _Term.__subclasses__()}
