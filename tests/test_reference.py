@@ -6,7 +6,8 @@ These tests check three things:
 * that every conservative field equals minus the finite-difference gradient of its potential;
 * the invariants of the formation term and the exact behaviour of the integrator.
 
-The module is loaded from its file, so these tests run without building the Rust core.
+The module is loaded from its file, so these tests run without building the Rust core. Warnings
+are errors (pyproject.toml), and nothing here warns.
 """
 
 from __future__ import annotations
@@ -21,8 +22,6 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy import optimize
-
-pytestmark = pytest.mark.filterwarnings("error")
 
 _REF_PATH = Path(__file__).resolve().parents[1] / "python" / "shoal" / "reference.py"
 _spec = importlib.util.spec_from_file_location("shoal_reference_under_test", _REF_PATH)

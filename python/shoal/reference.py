@@ -114,7 +114,7 @@ def sigma1(x: Any) -> Any:
 
 
 def sigma1_vec(z: np.ndarray) -> np.ndarray:
-    """Compute the vector sigma1(z) = z / sqrt(1 + ||z||^2) of the gamma-agent (§3.4). (..., D) -> (..., D)."""
+    """Compute the gamma-agent's vector sigma1(z) = z / sqrt(1 + ||z||^2) (§3.4). (..., D) -> (..., D)."""
     z = np.asarray(z, dtype=float)
     return z / np.sqrt(1.0 + np.sum(z * z, axis=-1, keepdims=True))
 
@@ -203,7 +203,7 @@ def _alpha_constants(term: Term) -> tuple[float, float]:
 
 
 def formation(q: np.ndarray, p: np.ndarray, term: Term) -> np.ndarray:
-    """Compute the formation control u^alpha of §3.1 (Eq. 12, corrected). q, p: (N, D). Returns (N, D), m/s^2.
+    """Compute the formation control u^alpha of §3.1 (Eq. 12, corrected). q, p: (N, D) -> (N, D), m/s^2.
 
     u_i = c1a sum_{j in N_i} phi_alpha(||q_j - q_i||_sigma) n_ij + c2a sum_{j in N_i} a_ij (p_j - p_i),
     where n_ij = sigma_eps(q_j - q_i), a_ij = rho_h(||q_j - q_i||_sigma / r_alpha) and

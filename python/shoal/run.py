@@ -52,7 +52,7 @@ class Run:
     @property
     def note(self) -> str | None:
         if self.assumed:
-            return f"'{self.name}': values the paper does not give are Shoal's assumptions (docs/paper.md)"
+            return "values the paper does not give are Shoal's assumptions (docs/paper.md)"
         return None
 
     def save(self, directory: str | Path, figures: bool = True) -> Path:

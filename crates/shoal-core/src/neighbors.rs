@@ -73,11 +73,7 @@ impl CellList {
         let mask = buckets as u64 - 1;
         let inv = 1.0 / r;
         let cell = |x: Vector<D>| -> [i64; D] {
-            let mut c = [0i64; D];
-            for k in 0..D {
-                c[k] = (x.0[k] * inv).floor() as i64;
-            }
-            c
+            x.0.map(|v| (v * inv).floor() as i64)
         };
 
         // Counting sort of agents by bucket.

@@ -1,0 +1,129 @@
+"""The ``shoal`` command line.
+
+Exit codes: 0 success, 1 a run failed, 2 bad input (nothing is written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from shoal.errors import ScenarioError
+from shoal.scenario import Scenario, builtin_names
+
+BAD_INPUT = 2
+
+
+def _fmt(x: float | None, digits: int = 2) -> str:
+    return "—" if x is None else f"{x:.{digits}f}"
+
+
+def summary_table(runs) -> Table:
+    table = Table(title="Shoal runs")
+    for column in ("scenario", "AUVs", "arrived", "last arrival (s)", "min clearance (m)", "min separation (m)",
+                   "components (max)"):
+        table.add_column(column, justify="left" if column == "scenario" else "right")
+    for run in runs:
+        m = run.metrics
+        table.add_row(
+            run.name,
+            str(m["n_agents"]),
+            f"{m['arrived']}/{m['n_agents']}",
+            _fmt(m["last_arrival_s"]),
+            _fmt(m["min_clearance_m"]),
+            _fmt(m["min_separation_m"]),
+            str(m["max_components"]),
+        )
+    return table
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    from shoal.plot import save_figure, side_by_side_figure
+    from shoal.run import simulate
+
+    scenarios = [Scenario.load(s) for s in args.scenarios]  # every input checked before anything runs
+    names = [s.name for s in scenarios]
+    if len(set(names)) != len(names):
+        raise ScenarioError(" ".join(args.scenarios), "name", names, "two scenarios share a name; run folders would clash")
+    out = Path(args.out)
+    runs = []
+    for scenario in scenarios:
+        with console.status(f"running {scenario.name} ({scenario.n_agents} AUVs, {scenario.integrator.steps} steps)"):
+            run = simulate(scenario, threads=args.threads)
+            folder = run.save(out / scenario.name, figures=not args.no_figures)
+        console.print(f"[green]wrote[/green] {folder}")
+        runs.append(run)
+    if len(runs) > 1 and not args.no_figures:
+        figure = side_by_side_figure(runs, titles=names)
+        for path in save_figure(figure, out / ("compare-" + "-vs-".join(names))):
+            console.print(f"[green]wrote[/green] {path}")
+    console.print(summary_table(runs))
+    return 0
+
+
+def cmd_scenarios(args: argparse.Namespace, console: Console) -> int:
+    table = Table(title="Built-in scenarios")
+    table.add_column("name")
+    table.add_column("AUVs", justify="right")
+    table.add_column("description")
+    for name in builtin_names():
+        scenario = Scenario.load(name)
+        table.add_row(name, str(scenario.n_agents), scenario.description)
+    console.print(table)
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace, console: Console) -> int:
+    for source in args.files:
+        scenario = Scenario.load(source)
+        console.print(f"[green]ok[/green] {source}: '{scenario.name}', {scenario.n_agents} AUVs, "
+                      f"{len(scenario.obstacles)} obstacles, {scenario.integrator.steps} steps")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace, console: Console) -> int:
+    sys.stdout.write(Scenario.load(args.scenario).to_toml())
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="shoal", description="Plan and simulate swarms of AUVs.")
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run scenarios and write a run folder for each")
+    run.add_argument("scenarios", nargs="+", metavar="SCENARIO", help="built-in name or TOML file")
+    run.add_argument("--out", default="runs", help="output folder (default: runs)")
+    run.add_argument("--threads", type=int, default=None, help="engine threads (default: all cores)")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG/SVG figures")
+    run.set_defaults(func=cmd_run)
+    sc = sub.add_parser("scenarios", help="list the built-in scenarios")
+    sc.set_defaults(func=cmd_scenarios)
+    va = sub.add_parser("validate", help="check scenario files without running them")
+    va.add_argument("files", nargs="+", metavar="FILE")
+    va.set_defaults(func=cmd_validate)
+    sh = sub.add_parser("show", help="print a scenario, fully resolved, as TOML")
+    sh.add_argument("scenario", metavar="SCENARIO")
+    sh.set_defaults(func=cmd_show)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    console = Console()
+    err = Console(stderr=True)
+    try:
+        return args.func(args, console)
+    except ScenarioError as e:
+        err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False)
+        return BAD_INPUT
+    except KeyboardInterrupt:
+        err.print("interrupted")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
