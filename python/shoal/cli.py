@@ -118,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.func(args, console)
     except ScenarioError as e:
-        err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False)
+        # one line, never wrapped at the console width, so that the file and the key stay whole in logs
+        err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False, soft_wrap=True)
         return BAD_INPUT
     except KeyboardInterrupt:
         err.print("interrupted")

@@ -20,17 +20,26 @@ class ScenarioError(ValueError):
         first = error.errors()[0]
         key = _dotted(first["loc"])
         reason = first["msg"]
+        value = first.get("input") if first["type"] != "missing" else None
         if first["type"] == "extra_forbidden":
             reason = "unknown key"
-        return cls(source, key or None, first.get("input") if first["type"] != "missing" else None, reason)
+        elif first["type"] == "value_error":
+            reason = str(first["ctx"]["error"])  # without pydantic's "Value error, " prefix
+        elif first["type"] in ("union_tag_invalid", "union_tag_not_found"):
+            # a term whose ``type`` is unknown or missing: name the ``type`` key, not the whole entry
+            key = f"{key}.{first['ctx']['discriminator'].strip(chr(39))}"
+            value = first["ctx"].get("tag")
+            known = ", ".join(sorted(_term_types()))
+            reason = f"unknown term type; known: {known}" if value is not None else f"missing; one of: {known}"
+        return cls(source, key or None, value, reason)
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
     out = ""
-    for part in loc:
+    for k, part in enumerate(loc):
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in _term_types():
+        elif part in _term_types() and k > 0 and isinstance(loc[k - 1], int):
             continue  # pydantic names the union member it tried; the file has no such key
         else:
             out += f".{part}" if out else str(part)

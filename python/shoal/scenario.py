@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 import numpy as np
 import tomlkit
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from shoal import _core
 from shoal.errors import ScenarioError
@@ -77,12 +77,17 @@ class Agents(_Model):
     )
     speed_scale: float = Field(1.0, ge=0, description="multiplies every initial velocity, ≥ 0")
 
+    @field_validator("positions")
+    @classmethod
+    def _not_empty(cls, positions: list[list[float]] | None) -> list[list[float]] | None:
+        if positions is not None and not positions:
+            raise ValueError("is empty: a scenario needs at least one agent")
+        return positions
+
     @model_validator(mode="after")
     def _one_source(self) -> Agents:
         if (self.positions is None) == (self.grid is None):
             raise ValueError("give exactly one of agents.positions and agents.grid")
-        if self.positions is not None and not self.positions:
-            raise ValueError("agents.positions is empty: a scenario needs at least one agent")
         return self
 
     def initial_positions(self, dim: int) -> np.ndarray:
@@ -126,6 +131,13 @@ class Scenario(_Model):
         default_factory=dict,
         description="where each value comes from: the paper, this project's assumption, tuning, or derived",
     )
+
+    @field_validator("name")
+    @classmethod
+    def _folder_name(cls, name: str) -> str:
+        if name in ("", ".", "..") or "/" in name or "\\" in name:
+            raise ValueError("must be usable as a folder name: a run is written to <out>/<name>")
+        return name
 
     # ---- construction -------------------------------------------------------------------------------
     @classmethod
@@ -180,14 +192,24 @@ class Scenario(_Model):
             raise ScenarioError(
                 source, "agents.velocities", f"{len(self.agents.velocities)} rows", f"must have one row per agent ({n})"
             )
-        if self.integrator.steps < 1:
-            raise ScenarioError(source, "integrator.duration", self.integrator.duration, "must be at least one time step")
         q, p = self.initial_state()
         try:
             _core.validate(self.world_json(), q, p)
         except _core.ParameterError as e:
             _, key, value, reason = e.args
-            raise ScenarioError(source, engine_key(key), value, reason) from None
+            key = engine_key(key)
+            raise ScenarioError(source, key, self._value_at(key, q, value), reason) from None
+        if self.integrator.steps < 1:  # after the engine's checks, which need dt > 0
+            raise ScenarioError(source, "integrator.duration", self.integrator.duration, "must be at least one time step")
+
+    def _value_at(self, key: str, q: np.ndarray, engine_value: str) -> Any:
+        """The scenario's value at ``key``; the engine's text of it where the scenario has no such key."""
+        data = self.to_dict()
+        data["agents"].setdefault("positions", q.tolist())  # agents on a grid: the positions it gives
+        try:
+            return get_key(data, key)
+        except KeyError:
+            return engine_value
 
     # ---- what the engine consumes ---------------------------------------------------------------------
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:

@@ -76,6 +76,12 @@ impl Metrics {
         let safe2 = world.safe_radius * world.safe_radius;
         for (i, &qi) in q.iter().enumerate() {
             for (k, obstacle) in world.controller.obstacles().iter().enumerate() {
+                // Only a centre distance below (current minimum + R) can set a new minimum: compare
+                // squares first and take the root only then.
+                let reach = self.min_clearance[i] + obstacle.radius;
+                if reach > 0.0 && (qi - obstacle.centre).norm_squared() >= reach * reach {
+                    continue;
+                }
                 let c = obstacle.clearance(qi);
                 if c < self.min_clearance[i] {
                     self.min_clearance[i] = c;

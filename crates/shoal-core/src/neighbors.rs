@@ -32,10 +32,16 @@ impl Neighbours {
 
     /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
     pub fn brute_force<const D: usize>(q: &[Vector<D>], r: f64) -> Self {
-        let mut out = Neighbours {
-            offsets: vec![0],
-            ids: Vec::new(),
-        };
+        let mut out = Neighbours::default();
+        out.fill_brute_force(q, r);
+        out
+    }
+
+    fn fill_brute_force<const D: usize>(&mut self, q: &[Vector<D>], r: f64) {
+        let out = self;
+        out.offsets.clear();
+        out.ids.clear();
+        out.offsets.push(0);
         let r2 = r * r;
         for (i, &qi) in q.iter().enumerate() {
             for (j, &qj) in q.iter().enumerate() {
@@ -45,7 +51,6 @@ impl Neighbours {
             }
             out.offsets.push(out.ids.len());
         }
-        out
     }
 }
 
@@ -54,10 +59,14 @@ impl Neighbours {
 pub struct CellList {
     bucket_of: Vec<u32>,
     bucket_start: Vec<u32>,
+    fill: Vec<u32>,
     sorted: Vec<u32>,
 }
 
 const CHUNK: usize = 1024;
+
+/// Up to this many agents, testing every pair is cheaper than hashing cells (and gives the same lists).
+const BRUTE_FORCE_MAX: usize = 48;
 
 impl CellList {
     /// Rebuilds `out` with the neighbours of every agent within range `r` (m); `r ≤ 0` gives empty lists.
@@ -69,12 +78,14 @@ impl CellList {
             out.offsets.resize(n + 1, 0);
             return;
         }
+        if n <= BRUTE_FORCE_MAX {
+            out.fill_brute_force(q, r);
+            return;
+        }
         let buckets = (2 * n).next_power_of_two();
         let mask = buckets as u64 - 1;
         let inv = 1.0 / r;
-        let cell = |x: Vector<D>| -> [i64; D] {
-            x.0.map(|v| (v * inv).floor() as i64)
-        };
+        let cell = |x: Vector<D>| -> [i64; D] { x.0.map(|v| (v * inv).floor() as i64) };
 
         // Counting sort of agents by bucket.
         self.bucket_of.clear();
@@ -90,10 +101,11 @@ impl CellList {
         }
         self.sorted.clear();
         self.sorted.resize(n, 0);
-        let mut fill = self.bucket_start.clone();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.bucket_start[..buckets]);
         for (i, &b) in self.bucket_of.iter().enumerate() {
-            self.sorted[fill[b as usize] as usize] = i as u32;
-            fill[b as usize] += 1;
+            self.sorted[self.fill[b as usize] as usize] = i as u32;
+            self.fill[b as usize] += 1;
         }
 
         let r2 = r * r;
@@ -125,34 +137,37 @@ impl CellList {
             }
         };
 
+        out.offsets.reserve(n + 1);
+        out.offsets.push(0);
+        let query_sorted = |i: usize, ids: &mut Vec<u32>| {
+            let start = ids.len();
+            query(i, ids);
+            ids[start..].sort_unstable();
+        };
+        if n < crate::control::PARALLEL_MIN_AGENTS {
+            for i in 0..n {
+                query_sorted(i, &mut out.ids);
+                out.offsets.push(out.ids.len());
+            }
+            return;
+        }
         // Each chunk of agents fills its own lists; chunks are joined in agent order.
         let chunks: Vec<(Vec<u32>, Vec<usize>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .with_max_len(if n >= crate::control::PARALLEL_MIN_AGENTS {
-                1
-            } else {
-                usize::MAX
-            })
             .map(|c| {
                 let mut ids = Vec::new();
-                let mut counts = Vec::with_capacity(CHUNK);
+                let mut ends = Vec::with_capacity(CHUNK);
                 for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    let start = ids.len();
-                    query(i, &mut ids);
-                    ids[start..].sort_unstable();
-                    counts.push(ids.len() - start);
+                    query_sorted(i, &mut ids);
+                    ends.push(ids.len());
                 }
-                (ids, counts)
+                (ids, ends)
             })
             .collect();
-        out.offsets.reserve(n + 1);
-        out.offsets.push(0);
-        for (ids, counts) in chunks {
+        for (ids, ends) in chunks {
+            let base = out.ids.len();
             out.ids.extend_from_slice(&ids);
-            for count in counts {
-                let last = *out.offsets.last().unwrap();
-                out.offsets.push(last + count);
-            }
+            out.offsets.extend(ends.iter().map(|e| base + e));
         }
     }
 }

@@ -37,6 +37,20 @@ pub fn sigma1_vec<const D: usize>(z: Vector<D>) -> Vector<D> {
     z * (1.0 / (1.0 + z.norm_squared()).sqrt())
 }
 
+/// `x^e` for x ≥ 0, with the common exponents 0, 1 and 2 done without pow (~20× slower).
+#[inline]
+pub fn power(x: f64, e: f64) -> f64 {
+    if e == 2.0 {
+        x * x
+    } else if e == 1.0 {
+        x
+    } else if e == 0.0 {
+        1.0
+    } else {
+        x.powf(e)
+    }
+}
+
 /// Bump function ρ_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 elsewhere. C¹, values in [0, 1].
 #[inline]
 pub fn bump(z: f64, h: f64) -> f64 {
@@ -66,6 +80,8 @@ pub struct PairAction {
     pub h: f64,
     pub a: f64,
     pub b: f64,
+    /// `c = |a−b|/√(4ab)`
+    c: f64,
 }
 
 impl PairAction {
@@ -76,13 +92,20 @@ impl PairAction {
             h,
             a,
             b,
+            c: (a - b).abs() / (4.0 * a * b).sqrt(),
         }
     }
 
     /// Truncated action `φ_α(z) = ρ_h(z/r_α) φ(z − d_α)`, for z a σ-norm distance.
     #[inline]
     pub fn phi_alpha(&self, z: f64) -> f64 {
-        bump(z / self.r_alpha, self.h) * phi(z - self.d_alpha, self.a, self.b)
+        self.adjacency(z) * self.phi(z)
+    }
+
+    /// The untruncated action `φ(z − d_α)`, so a caller that has `a_ij` need not recompute the bump.
+    #[inline]
+    pub fn phi(&self, z: f64) -> f64 {
+        0.5 * ((self.a + self.b) * sigma1(z - self.d_alpha + self.c) + (self.a - self.b))
     }
 
     /// Adjacency weight `a_ij = ρ_h(z/r_α)`.

@@ -106,8 +106,9 @@ impl PreparedFormation {
             let root = (1.0 + self.epsilon * n2).sqrt();
             let z_sigma = (root - 1.0) / self.epsilon;
             let n_ij = z * (1.0 / root);
-            gradient += n_ij * self.action.phi_alpha(z_sigma);
-            consensus += (pj - pi) * self.action.adjacency(z_sigma);
+            let a_ij = self.action.adjacency(z_sigma);
+            gradient += n_ij * (a_ij * self.action.phi(z_sigma));
+            consensus += (pj - pi) * a_ij;
         }
         gradient * self.c1 + consensus * self.c2
     }

@@ -51,8 +51,8 @@ enum Prepared {
     ClassicAttraction(ClassicAttraction),
     GammaAgent(GammaAgent),
     Damping(Damping),
-    ExponentialRepulsion(ExponentialRepulsion),
-    VelocityRepulsion(VelocityRepulsion),
+    ExponentialRepulsion(repulsion::PreparedExponentialRepulsion),
+    VelocityRepulsion(repulsion::PreparedVelocityRepulsion),
     KhatibRepulsion(KhatibRepulsion),
     PaperLiteralRepulsion(PaperLiteralRepulsion),
     GeCuiRepulsion(GeCuiRepulsion),
@@ -77,7 +77,7 @@ impl Term {
         }
     }
 
-    fn prepare(&self, key: &str) -> Result<Prepared> {
+    fn prepare<const D: usize>(&self, key: &str, obstacles: &[Disc<D>]) -> Result<Prepared> {
         Ok(match self {
             Term::Formation(t) => {
                 t.validate(key)?;
@@ -101,11 +101,11 @@ impl Term {
             }
             Term::ExponentialRepulsion(t) => {
                 t.validate(key)?;
-                Prepared::ExponentialRepulsion(t.clone())
+                Prepared::ExponentialRepulsion(t.prepare(obstacles))
             }
             Term::VelocityRepulsion(t) => {
                 t.validate(key)?;
-                Prepared::VelocityRepulsion(t.clone())
+                Prepared::VelocityRepulsion(t.prepare(obstacles))
             }
             Term::KhatibRepulsion(t) => {
                 t.validate(key)?;
@@ -194,7 +194,7 @@ impl<const D: usize> Controller<D> {
         let prepared = terms
             .iter()
             .enumerate()
-            .map(|(k, t)| t.prepare(&format!("terms[{k}]")))
+            .map(|(k, t)| t.prepare(&format!("terms[{k}]"), &obstacles))
             .collect::<Result<Vec<_>>>()?;
         let interaction_range = terms
             .iter()

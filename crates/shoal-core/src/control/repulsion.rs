@@ -4,23 +4,40 @@
 
 use super::{check_positive, check_range, Agent};
 use crate::error::{Error, Result};
+use crate::obstacles::Disc;
+use crate::potentials::power;
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
 
-/// `(ρ/L)^n`, with an exact integer power where n is integral (the common n = 2).
-#[inline]
-fn scaled_power(rho: f64, l: f64, n: f64) -> f64 {
-    let x = rho / l;
-    if n == 2.0 {
-        x * x
-    } else {
-        x.powf(n)
-    }
+/// Per-obstacle constants of the exponential profile: `1/L_o,k²` and `(R_k/L_o,k)^n`.
+///
+/// Both exponential terms are written in `s = ρ²/L²`, so that the common n = 2 needs neither a square
+/// root nor a power: `(ρ/L)^n = s^{n/2}`.
+#[derive(Clone, Debug)]
+pub(crate) struct Profile {
+    n_half: f64,
+    inv_l2: Vec<f64>,
+    surface: Vec<f64>,
 }
 
-/// Peak location s_p = ((n−1)/(γn))^{1/n} of the exponential repulsion in units of L_o.
-fn peak_fraction(gamma: f64, n: f64) -> f64 {
-    ((n - 1.0) / (gamma * n)).powf(1.0 / n)
+impl Profile {
+    /// L_o,k is `l_o`, or R_k/s_p with s_p = ((n−1)/(γn))^{1/n}, which puts the force peak on the surface.
+    fn new<const D: usize>(l_o: Option<f64>, gamma: f64, n: f64, obstacles: &[Disc<D>]) -> Self {
+        let peak_fraction = ((n - 1.0) / (gamma * n)).powf(1.0 / n);
+        let lengths: Vec<f64> = obstacles
+            .iter()
+            .map(|o| l_o.unwrap_or(o.radius / peak_fraction))
+            .collect();
+        Profile {
+            n_half: 0.5 * n,
+            inv_l2: lengths.iter().map(|l| 1.0 / (l * l)).collect(),
+            surface: obstacles
+                .iter()
+                .zip(&lengths)
+                .map(|(o, l)| power(o.radius / l, n))
+                .collect(),
+        }
+    }
 }
 
 /// `U_rep,k = λ α_o exp(−γ (ρ_k/L_o,k)^n)`, force `λ α_o γ n ρ^{n−1} L^{−n} exp(−γ(ρ/L)^n) â_k`.
@@ -53,32 +70,44 @@ impl ExponentialRepulsion {
         Ok(())
     }
 
-    /// L_o,k (m) for an obstacle of radius R_k.
-    pub fn length_scale(&self, radius: f64) -> f64 {
-        self.l_o
-            .unwrap_or_else(|| radius / peak_fraction(self.gamma, self.n))
+    pub(crate) fn prepare<const D: usize>(
+        &self,
+        obstacles: &[Disc<D>],
+    ) -> PreparedExponentialRepulsion {
+        PreparedExponentialRepulsion {
+            coefficient: self.lambda * self.alpha_o * self.gamma * self.n,
+            gamma: self.gamma,
+            profile: Profile::new(self.l_o, self.gamma, self.n, obstacles),
+        }
     }
+}
 
-    /// Force magnitude (m/s²) at centre distance ρ for an obstacle of radius R.
-    #[inline]
-    pub fn magnitude(&self, rho: f64, radius: f64) -> f64 {
-        let l = self.length_scale(radius);
-        let x = scaled_power(rho, l, self.n);
-        // ρ^{n−1} L^{−n} = x / ρ; written via x so that ρ = 0 gives 0 rather than 0/0.
-        let rho_pow = if self.n == 2.0 {
-            rho / (l * l)
-        } else {
-            (rho / l).powf(self.n - 1.0) / l
-        };
-        self.lambda * self.alpha_o * self.gamma * self.n * rho_pow * (-self.gamma * x).exp()
-    }
+#[derive(Clone, Debug)]
+pub(crate) struct PreparedExponentialRepulsion {
+    /// λ α_o γ n
+    coefficient: f64,
+    gamma: f64,
+    profile: Profile,
+}
 
+impl PreparedExponentialRepulsion {
+    /// `F = λα_oγn ρ^{n−1} L^{−n} e^{−γ(ρ/L)^n} â = λα_oγn L^{−2} s^{n/2−1} e^{−γ s^{n/2}} (q − o)`.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let f = &self.profile;
         let mut u = Vector::ZERO;
-        for obstacle in agent.obstacles {
-            let (rho, a) = obstacle.offset(agent.q);
-            u += a * self.magnitude(rho, obstacle.radius);
+        for (k, obstacle) in agent.obstacles.iter().enumerate() {
+            let z = agent.q - obstacle.centre;
+            let s = z.norm_squared() * f.inv_l2[k];
+            if s == 0.0 {
+                continue; // at the centre the force is zero (n > 1)
+            }
+            let x = power(s, f.n_half);
+            u += z
+                * (self.coefficient
+                    * f.inv_l2[k]
+                    * power(s, f.n_half - 1.0)
+                    * (-self.gamma * x).exp());
         }
         u
     }
@@ -123,21 +152,41 @@ impl VelocityRepulsion {
         Ok(())
     }
 
+    pub(crate) fn prepare<const D: usize>(
+        &self,
+        obstacles: &[Disc<D>],
+    ) -> PreparedVelocityRepulsion {
+        PreparedVelocityRepulsion {
+            k_v: self.k_v,
+            gamma: self.gamma,
+            profile: Profile::new(self.l_o, self.gamma, self.n, obstacles),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct PreparedVelocityRepulsion {
+    k_v: f64,
+    gamma: f64,
+    profile: Profile,
+}
+
+impl PreparedVelocityRepulsion {
+    /// `F_v = k_v w max(0, −p·â) â = k_v w max(0, −p·(q − o)) (q − o)/ρ²`.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
+        let f = &self.profile;
         let mut u = Vector::ZERO;
-        for obstacle in agent.obstacles {
-            let (rho, a) = obstacle.offset(agent.q);
-            let closing = -agent.p.dot(a);
-            if closing <= 0.0 {
+        for (k, obstacle) in agent.obstacles.iter().enumerate() {
+            let z = agent.q - obstacle.centre;
+            let closing = -agent.p.dot(z);
+            let rho2 = z.norm_squared();
+            if closing <= 0.0 || rho2 == 0.0 {
                 continue;
             }
-            let l = self
-                .l_o
-                .unwrap_or_else(|| obstacle.radius / peak_fraction(self.gamma, self.n));
-            let excess = scaled_power(rho, l, self.n) - scaled_power(obstacle.radius, l, self.n);
+            let excess = power(rho2 * f.inv_l2[k], f.n_half) - f.surface[k];
             let w = (-self.gamma * excess).exp().min(1.0);
-            u += a * (self.k_v * w * closing);
+            u += z * (self.k_v * w * closing / rho2);
         }
         u
     }
@@ -235,9 +284,9 @@ impl GeCuiRepulsion {
             let (rho, a) = obstacle.offset(agent.q);
             if rho > 0.0 && rho <= self.rho0 {
                 let gap = 1.0 / rho - 1.0 / self.rho0;
-                let radial = self.eta * gap * rho_g.powf(self.kappa) / (rho * rho);
+                let radial = self.eta * gap * power(rho_g, self.kappa) / (rho * rho);
                 let goalward =
-                    0.5 * self.kappa * self.eta * gap * gap * rho_g.powf(self.kappa - 1.0);
+                    0.5 * self.kappa * self.eta * gap * gap * power(rho_g, self.kappa - 1.0);
                 u += a * radial + n_rg * goalward;
             }
         }

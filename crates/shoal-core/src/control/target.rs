@@ -3,7 +3,7 @@
 
 use super::{check_positive, check_range, Agent};
 use crate::error::Result;
-use crate::potentials::sigma1_vec;
+use crate::potentials::{power, sigma1_vec};
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -46,8 +46,8 @@ impl ExponentialAttraction {
     /// Well-force magnitude (m/s²) at distance ρ ≥ 0 from the target, without the conic continuation.
     pub fn well_force(&self, rho: f64) -> f64 {
         let x = rho / self.l_g;
-        self.lambda * self.alpha_g * self.beta * self.m * x.powf(self.m - 1.0) / self.l_g
-            * (-self.beta * x.powf(self.m)).exp()
+        self.lambda * self.alpha_g * self.beta * self.m * power(x, self.m - 1.0) / self.l_g
+            * (-self.beta * power(x, self.m)).exp()
     }
 
     /// Distance of the force peak ρ* (m).
@@ -114,7 +114,7 @@ impl ClassicAttraction {
         if rho == 0.0 {
             return Vector::ZERO;
         }
-        to_goal * (self.m * self.xi * rho.powf(self.m - 1.0) / rho)
+        to_goal * (self.m * self.xi * power(rho, self.m - 1.0) / rho)
     }
 }
 
