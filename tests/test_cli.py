@@ -266,8 +266,7 @@ def previous(tmp_path):
 def test_failing_figure_keeps_the_previous_folder(previous, monkeypatch, tmp_path):
     out, before = previous
     monkeypatch.setattr(shoal.plot, "save_figure", fail)
-    with pytest.raises(DiskFull):
-        main(["run", str(short("paper", tmp_path, duration=6.0)), "--out", str(out)])
+    assert main(["run", str(short("paper", tmp_path, duration=6.0)), "--out", str(out)]) == 1
     assert tree(out) == before
     assert hidden_entries(out) == []
 
@@ -284,8 +283,8 @@ def test_failing_parquet_keeps_the_previous_folder(previous, monkeypatch, tmp_pa
 
     real = pq.write_table
     monkeypatch.setattr(pq, "write_table", write_table)
-    with pytest.raises(DiskFull):
-        main(["run", str(short("paper", tmp_path, duration=6.0)), "--out", str(out), "--no-figures"])
+    code = main(["run", str(short("paper", tmp_path, duration=6.0)), "--out", str(out), "--no-figures"])
+    assert code == 1
     assert len(calls) == 2
     assert tree(out) == before
     assert hidden_entries(out) == []

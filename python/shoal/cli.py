@@ -16,6 +16,7 @@ from rich.text import Text
 from shoal.errors import ScenarioError
 from shoal.scenario import Scenario, builtin_names
 
+RUN_FAILED = 1
 BAD_INPUT = 2
 
 
@@ -121,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
         # one line, never wrapped at the console width, so that the file and the key stay whole in logs
         err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False, soft_wrap=True)
         return BAD_INPUT
+    except OSError as e:
+        err.print(Text("error: ", style="bold red") + Text(f"could not write the output: {e}"), soft_wrap=True)
+        return RUN_FAILED
     except KeyboardInterrupt:
         err.print("interrupted")
         return 130

@@ -34,6 +34,9 @@ def atomic_directory(destination: Path) -> Iterator[Path]:
     is removed and ``destination`` is left as it was."""
     destination.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{destination.name}.", suffix=".partial", dir=destination.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    staging.chmod(0o777 & ~umask)  # mkdtemp makes it private; a run folder is as readable as any other
     try:
         yield staging
     except BaseException:
