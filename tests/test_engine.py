@@ -26,9 +26,16 @@ def engine_control(world: dict, q: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 50), dim=st.sampled_from([2, 3]))
-def test_one_control_evaluation_matches_reference(seed, n, dim):
-    world, q, p = random_world(seed, n, dim)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 50),
+    dim=st.sampled_from([2, 3]),
+    obstacles=st.sampled_from([0, 6, 60]),  # 60: past the threshold where the obstacle index is used
+)
+def test_one_control_evaluation_matches_reference(seed, n, dim, obstacles):
+    world, q, p = random_world(seed, n, dim, obstacles=obstacles)
+    if obstacles > 6:  # an unbounded term would switch the index off
+        world["terms"] = [t for t in world["terms"] if t["type"] != "paper_literal_repulsion"]
     controller = _core.Controller(json.dumps(world))
     by_term = controller.control_by_term(q, p)
     for k, term in enumerate(world["terms"]):

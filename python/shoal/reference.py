@@ -439,13 +439,26 @@ def repulsion_potential(rho: Any, radius: Any, term: Term) -> Any:
     return _scalar(term["lambda"] * term["alpha_o"] * np.exp(-term["gamma"] * (rho / big_l) ** term["n"]))
 
 
+NEGLIGIBLE = 1e-16   # Shoal's cut-off of the exponential obstacle terms
+
+
+def within_exponential_reach(rho: np.ndarray, radii: np.ndarray, term: Term) -> np.ndarray:
+    """Where an exponential obstacle term acts: its weight exp(-gamma[(rho/L)^n - (R/L)^n]) relative to
+    the surface is at least NEGLIGIBLE (beyond, the contribution is below double-precision resolution of
+    the surface force, and Shoal drops it). rho (N, M), radii (M,) -> bool (N, M)."""
+    gamma, n = term["gamma"], term["n"]
+    big_l = np.asarray(repulsion_length(radii, term), dtype=float)[None, :]
+    return gamma * ((rho / big_l) ** n - (radii[None, :] / big_l) ** n) <= -math.log(NEGLIGIBLE)
+
+
 def exponential_repulsion(q: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
     """Compute sum_k F_rep,k = sum_k f_rep(rho_k) a_hat_k (§3.2). q: (N, D) -> (N, D), m/s^2.
 
-    The force is 0 at an obstacle centre.
+    The force is 0 at an obstacle centre and dropped where it is negligible (within_exponential_reach).
     """
     rho, a_hat, radii = _obstacle_geometry(q, obstacles)
     f = np.asarray(repulsion_magnitude(rho, radii[None, :], term))
+    f = np.where(within_exponential_reach(rho, radii, term), f, 0.0)
     return np.sum(f[..., None] * a_hat, axis=1)
 
 
@@ -466,6 +479,7 @@ def velocity_repulsion(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term:
     gamma, n = term["gamma"], term["n"]
     big_l = np.asarray(repulsion_length(radii, term), dtype=float)[None, :]
     w = np.minimum(1.0, np.exp(-gamma * ((rho / big_l) ** n - (radii[None, :] / big_l) ** n)))
+    w = np.where(within_exponential_reach(rho, radii, term), w, 0.0)
     approach = np.maximum(0.0, -np.einsum("nmd,nd->nm", a_hat, np.asarray(p, dtype=float)))
     return np.sum((term["k_v"] * w * approach)[..., None] * a_hat, axis=1)
 

@@ -32,6 +32,7 @@
 pub mod control;
 pub mod dynamics;
 pub mod error;
+mod grid;
 pub mod metrics;
 pub mod neighbors;
 pub mod obstacles;

@@ -11,7 +11,9 @@ pub const DEFAULT_PROXIMITY_RANGE: f64 = 10.0;
 /// Per-agent and swarm-wide measures of a run so far. Times in s, distances in m.
 #[derive(Clone, Debug, Default)]
 pub struct Metrics {
-    /// Smallest signed distance from each agent to any obstacle surface (m); +∞ without obstacles.
+    /// Smallest signed distance from each agent to any obstacle surface (m); +∞ without obstacles. With
+    /// many obstacles only those within reach of the obstacle terms are measured, so a clearance larger
+    /// than that reach may read as +∞.
     pub min_clearance: Vec<f64>,
     /// When that smallest clearance happened (s).
     pub min_clearance_time: Vec<f64>,
@@ -30,6 +32,7 @@ pub struct Metrics {
     pub min_separation_pair: (i64, i64),
     /// Time series, one entry per recorded frame.
     pub series: Series,
+    components: UnionFind,
 }
 
 /// Swarm-wide measures at each recorded frame.
@@ -61,6 +64,7 @@ impl Metrics {
             min_separation_time: f64::NAN,
             min_separation_pair: (-1, -1),
             series: Series::default(),
+            components: UnionFind::default(),
         }
     }
 
@@ -75,7 +79,9 @@ impl Metrics {
         let target = world.controller.target();
         let safe2 = world.safe_radius * world.safe_radius;
         for (i, &qi) in q.iter().enumerate() {
-            for (k, obstacle) in world.controller.obstacles().iter().enumerate() {
+            let obstacles = world.controller.obstacles();
+            for &k in world.controller.nearby_obstacles(qi) {
+                let (k, obstacle) = (k as usize, &obstacles[k as usize]);
                 // Only a centre distance below (current minimum + R) can set a new minimum: compare
                 // squares first and take the root only then.
                 let reach = self.min_clearance[i] + obstacle.radius;
@@ -124,11 +130,18 @@ impl Metrics {
         lattice_spacing: Option<f64>,
     ) {
         let obstacles = world.controller.obstacles();
+        let controller = &world.controller;
         let min_clearance = q
             .iter()
-            .flat_map(|&qi| obstacles.iter().map(move |o| o.clearance(qi)))
+            .flat_map(|&qi| {
+                controller
+                    .nearby_obstacles(qi)
+                    .iter()
+                    .map(move |&k| obstacles[k as usize].clearance(qi))
+            })
             .fold(f64::INFINITY, f64::min);
-        let mut components = UnionFind::new(q.len());
+        let components = &mut self.components;
+        components.reset(q.len());
         let mut min_separation = f64::INFINITY;
         let (mut deviation, mut edges) = (0.0, 0usize);
         for (i, &qi) in q.iter().enumerate() {
@@ -160,7 +173,8 @@ impl Metrics {
     }
 }
 
-/// Disjoint sets with path halving and union by size.
+/// Disjoint sets with path halving and union by size, reused from frame to frame.
+#[derive(Clone, Debug, Default)]
 struct UnionFind {
     parent: Vec<usize>,
     size: Vec<usize>,
@@ -168,12 +182,12 @@ struct UnionFind {
 }
 
 impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n).collect(),
-            size: vec![1; n],
-            count: n,
-        }
+    fn reset(&mut self, n: usize) {
+        self.parent.clear();
+        self.parent.extend(0..n);
+        self.size.clear();
+        self.size.resize(n, 1);
+        self.count = n;
     }
 
     fn find(&mut self, mut x: usize) -> usize {

@@ -5,6 +5,7 @@
 //! spread; a hash collision only adds candidates, which the distance test removes. Each agent's list is
 //! sorted by index, so sums over neighbours run in the same order as a brute-force search.
 
+use crate::grid::{around, cell_of, hash};
 use crate::vector::Vector;
 use rayon::prelude::*;
 
@@ -85,7 +86,7 @@ impl CellList {
         let buckets = (2 * n).next_power_of_two();
         let mask = buckets as u64 - 1;
         let inv = 1.0 / r;
-        let cell = |x: Vector<D>| -> [i64; D] { x.0.map(|v| (v * inv).floor() as i64) };
+        let cell = |x: Vector<D>| cell_of(x, inv);
 
         // Counting sort of agents by bucket.
         self.bucket_of.clear();
@@ -115,13 +116,7 @@ impl CellList {
             let home = cell(qi);
             let mut seen = [u64::MAX; 27];
             let mut seen_len = 0;
-            for offset in 0..3usize.pow(D as u32) {
-                let mut c = home;
-                let mut code = offset;
-                for ck in c.iter_mut() {
-                    *ck += (code % 3) as i64 - 1;
-                    code /= 3;
-                }
+            for c in around(home) {
                 let b = hash(c) & mask;
                 // Two neighbouring cells can share a bucket; visit each bucket once.
                 if seen[..seen_len].contains(&b) {
@@ -170,21 +165,4 @@ impl CellList {
             out.offsets.extend(ends.iter().map(|e| base + e));
         }
     }
-}
-
-/// Mixes integer cell coordinates into a 64-bit hash (large odd multipliers, then a final avalanche).
-#[inline]
-fn hash<const D: usize>(c: [i64; D]) -> u64 {
-    const K: [u64; 3] = [
-        0x9E37_79B9_7F4A_7C15,
-        0xC2B2_AE3D_27D4_EB4F,
-        0x1656_67B1_9E37_79F9,
-    ];
-    let mut h = 0u64;
-    for k in 0..D {
-        h ^= (c[k] as u64).wrapping_mul(K[k]);
-    }
-    h ^= h >> 29;
-    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    h ^ (h >> 32)
 }

@@ -38,7 +38,17 @@ impl Frames {
         self.step.push(step);
         self.t.push(t);
         for (dst, src) in [(&mut self.q, q), (&mut self.p, p), (&mut self.u, u)] {
-            dst.extend(src.iter().flat_map(|v| v.0));
+            for v in src {
+                dst.extend_from_slice(&v.0);
+            }
+        }
+    }
+
+    fn reserve(&mut self, frames: usize, values_per_frame: usize) {
+        self.step.reserve(frames);
+        self.t.reserve(frames);
+        for dst in [&mut self.q, &mut self.p, &mut self.u] {
+            dst.reserve(frames * values_per_frame);
         }
     }
 }
@@ -158,6 +168,10 @@ impl<const D: usize> Simulation<D> {
     /// (step 0 included, on the first call), each with the state and the control evaluated at it.
     pub fn advance(&mut self, steps: u64, record_every: u64, frames: &mut Frames) {
         let every = record_every.max(1);
+        let first = self.step + 1;
+        let last = self.step + steps;
+        let expected = (last / every - (first - 1) / every) as usize + 1;
+        frames.reserve(expected, self.q.len() * D);
         if self.step == 0 && self.metrics.series.t.is_empty() {
             self.record(frames);
         }

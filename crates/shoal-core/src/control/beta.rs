@@ -75,12 +75,16 @@ pub(crate) struct PreparedBeta {
 }
 
 impl PreparedBeta {
+    pub fn r_prime(&self) -> f64 {
+        self.spec.r_prime
+    }
+
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let (qi, pi) = (agent.q, agent.p);
         let mut gradient = Vector::ZERO;
         let mut consensus = Vector::ZERO;
-        for obstacle in agent.obstacles {
+        for (_, obstacle) in agent.obstacles() {
             let (rho, a) = obstacle.offset(qi);
             if rho == 0.0 {
                 continue;

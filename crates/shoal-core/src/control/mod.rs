@@ -18,7 +18,7 @@ pub use target::{ClassicAttraction, Damping, ExponentialAttraction, GammaAgent};
 
 use crate::error::{Error, Result};
 use crate::neighbors::Neighbours;
-use crate::obstacles::Disc;
+use crate::obstacles::{Disc, ObstacleIndex};
 use crate::vector::Vector;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -128,6 +128,20 @@ impl Term {
 }
 
 impl Prepared {
+    /// How far from obstacle k's centre (m) this term can act on an agent: 0 for terms that ignore
+    /// obstacles, None if unbounded.
+    fn reach<const D: usize>(&self, k: usize, obstacle: &Disc<D>) -> Option<f64> {
+        match self {
+            Prepared::ExponentialRepulsion(t) => Some(t.reach(k)),
+            Prepared::VelocityRepulsion(t) => Some(t.reach(k)),
+            Prepared::KhatibRepulsion(t) => Some(t.rho0),
+            Prepared::GeCuiRepulsion(t) => Some(t.rho0),
+            Prepared::BetaAgents(t) => Some(obstacle.radius + t.r_prime()),
+            Prepared::PaperLiteralRepulsion(_) => None,
+            _ => Some(0.0),
+        }
+    }
+
     #[inline]
     fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         match self {
@@ -153,13 +167,23 @@ pub struct Agent<'a, const D: usize> {
     pub q: Vector<D>,
     pub p: Vector<D>,
     pub target: Vector<D>,
-    pub obstacles: &'a [Disc<D>],
+    obstacles: &'a [Disc<D>],
+    obstacle_ids: &'a [u32],
     positions: &'a [Vector<D>],
     velocities: &'a [Vector<D>],
     ids: Option<&'a [u32]>,
 }
 
 impl<'a, const D: usize> Agent<'a, D> {
+    /// The obstacles that may act on this agent, as `(index, obstacle)` in increasing index order.
+    #[inline]
+    pub fn obstacles(&self) -> impl Iterator<Item = (usize, &'a Disc<D>)> + '_ {
+        let all = self.obstacles;
+        self.obstacle_ids
+            .iter()
+            .map(move |&k| (k as usize, &all[k as usize]))
+    }
+
     /// States of the neighbours, as `(q_j, p_j)`.
     #[inline]
     pub fn neighbours(&self) -> impl Iterator<Item = (Vector<D>, Vector<D>)> + '_ {
@@ -178,6 +202,7 @@ pub struct Controller<const D: usize> {
     prepared: Vec<Prepared>,
     target: Vector<D>,
     obstacles: Vec<Disc<D>>,
+    index: ObstacleIndex,
     interaction_range: f64,
 }
 
@@ -203,11 +228,23 @@ impl<const D: usize> Controller<D> {
                 _ => None,
             })
             .fold(0.0, f64::max);
+        let reach: Vec<Option<f64>> = obstacles
+            .iter()
+            .enumerate()
+            .map(|(k, o)| {
+                prepared
+                    .iter()
+                    .map(|t| t.reach(k, o))
+                    .try_fold(0.0, |acc: f64, r| r.map(|r| acc.max(r)))
+            })
+            .collect();
+        let index = ObstacleIndex::new(&obstacles, &reach);
         Ok(Controller {
             terms,
             prepared,
             target,
             obstacles,
+            index,
             interaction_range,
         })
     }
@@ -222,6 +259,12 @@ impl<const D: usize> Controller<D> {
 
     pub fn obstacles(&self) -> &[Disc<D>] {
         &self.obstacles
+    }
+
+    /// Indices of the obstacles that may act at `q` (all of them when there are few), increasing.
+    #[inline]
+    pub fn nearby_obstacles(&self, q: Vector<D>) -> &[u32] {
+        self.index.candidates(q)
     }
 
     /// Largest formation range r (m): the neighbour search radius; 0 without a formation term.
@@ -242,6 +285,7 @@ impl<const D: usize> Controller<D> {
             p,
             target: self.target,
             obstacles: &self.obstacles,
+            obstacle_ids: self.index.candidates(q),
             positions,
             velocities,
             ids,
@@ -334,5 +378,50 @@ pub(crate) fn check_range(key: &str, name: &str, value: f64, lo: f64, hi: f64) -
             value,
             format!("must be a finite number {range}"),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With many obstacles the index skips those out of reach; the sums must keep the same bits.
+    #[test]
+    fn obstacle_index_changes_no_bit() {
+        let obstacles: Vec<Disc<2>> = (0..400)
+            .map(|k| Disc {
+                centre: Vector([(k % 20) as f64 * 40.0, (k / 20) as f64 * 40.0]),
+                radius: 2.0 + (k % 3) as f64,
+            })
+            .collect();
+        let terms: Vec<Term> = serde_json::from_str(
+            r#"[{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2},
+                {"type": "velocity_repulsion", "k_v": 4, "gamma": 2, "n": 2},
+                {"type": "khatib_repulsion", "eta": 10, "rho0": 12},
+                {"type": "beta_agents", "c1_beta": 5, "c2_beta": 1, "d_prime": 4.2, "r_prime": 5.04}]"#,
+        )
+        .unwrap();
+        let c = Controller::new(terms, Vector([0.0, 0.0]), obstacles).unwrap();
+        let all: Vec<u32> = (0..400).collect();
+        let mut skipped = 0;
+        for i in 0..2000 {
+            let q = Vector([(i as f64 * 0.3871) % 800.0, (i as f64 * 0.7919) % 800.0]);
+            let p = Vector([1.0, -0.5]);
+            if c.obstacles.iter().any(|o| o.clearance(q) <= 0.0) {
+                continue;
+            }
+            let nearby = c.nearby_obstacles(q);
+            skipped += all.len() - nearby.len();
+            let mut everything = c.agent(q, p, &[], &[], None);
+            everything.obstacle_ids = &all;
+            assert_eq!(
+                c.sum_terms(&c.agent(q, p, &[], &[], None)),
+                c.sum_terms(&everything)
+            );
+        }
+        assert!(
+            skipped > 1000 * 390,
+            "the index should skip most obstacles ({skipped})"
+        );
     }
 }

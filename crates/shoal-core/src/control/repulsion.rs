@@ -18,7 +18,15 @@ pub(crate) struct Profile {
     n_half: f64,
     inv_l2: Vec<f64>,
     surface: Vec<f64>,
+    /// Beyond `s > cutoff_s[k]` the weight exp(−γ[(ρ/L)^n − (R/L)^n]) is below [`NEGLIGIBLE`].
+    cutoff_s: Vec<f64>,
+    /// The same cut-off as a distance from the centre (m).
+    reach: Vec<f64>,
 }
+
+/// Weight relative to the surface below which an exponential obstacle term ignores an obstacle: its
+/// contribution is then below double-precision resolution of the force it has at the surface.
+pub const NEGLIGIBLE: f64 = 1e-16;
 
 impl Profile {
     /// L_o,k is `l_o`, or R_k/s_p with s_p = ((n−1)/(γn))^{1/n}, which puts the force peak on the surface.
@@ -28,14 +36,25 @@ impl Profile {
             .iter()
             .map(|o| l_o.unwrap_or(o.radius / peak_fraction))
             .collect();
+        let surface: Vec<f64> = obstacles
+            .iter()
+            .zip(&lengths)
+            .map(|(o, l)| power(o.radius / l, n))
+            .collect();
+        let cutoff_x: Vec<f64> = surface
+            .iter()
+            .map(|x_r| x_r - NEGLIGIBLE.ln() / gamma)
+            .collect();
         Profile {
             n_half: 0.5 * n,
             inv_l2: lengths.iter().map(|l| 1.0 / (l * l)).collect(),
-            surface: obstacles
+            cutoff_s: cutoff_x.iter().map(|x| x.powf(2.0 / n)).collect(),
+            reach: cutoff_x
                 .iter()
                 .zip(&lengths)
-                .map(|(o, l)| power(o.radius / l, n))
+                .map(|(x, l)| l * x.powf(1.0 / n))
                 .collect(),
+            surface,
         }
     }
 }
@@ -91,16 +110,20 @@ pub(crate) struct PreparedExponentialRepulsion {
 }
 
 impl PreparedExponentialRepulsion {
+    pub fn reach(&self, k: usize) -> f64 {
+        self.profile.reach[k]
+    }
+
     /// `F = λα_oγn ρ^{n−1} L^{−n} e^{−γ(ρ/L)^n} â = λα_oγn L^{−2} s^{n/2−1} e^{−γ s^{n/2}} (q − o)`.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let f = &self.profile;
         let mut u = Vector::ZERO;
-        for (k, obstacle) in agent.obstacles.iter().enumerate() {
+        for (k, obstacle) in agent.obstacles() {
             let z = agent.q - obstacle.centre;
             let s = z.norm_squared() * f.inv_l2[k];
-            if s == 0.0 {
-                continue; // at the centre the force is zero (n > 1)
+            if s == 0.0 || s > f.cutoff_s[k] {
+                continue; // at the centre the force is zero (n > 1); beyond the cut-off negligible
             }
             let x = power(s, f.n_half);
             u += z
@@ -172,19 +195,24 @@ pub(crate) struct PreparedVelocityRepulsion {
 }
 
 impl PreparedVelocityRepulsion {
+    pub fn reach(&self, k: usize) -> f64 {
+        self.profile.reach[k]
+    }
+
     /// `F_v = k_v w max(0, −p·â) â = k_v w max(0, −p·(q − o)) (q − o)/ρ²`.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let f = &self.profile;
         let mut u = Vector::ZERO;
-        for (k, obstacle) in agent.obstacles.iter().enumerate() {
+        for (k, obstacle) in agent.obstacles() {
             let z = agent.q - obstacle.centre;
             let closing = -agent.p.dot(z);
             let rho2 = z.norm_squared();
-            if closing <= 0.0 || rho2 == 0.0 {
+            let s = rho2 * f.inv_l2[k];
+            if closing <= 0.0 || rho2 == 0.0 || s > f.cutoff_s[k] {
                 continue;
             }
-            let excess = power(rho2 * f.inv_l2[k], f.n_half) - f.surface[k];
+            let excess = power(s, f.n_half) - f.surface[k];
             let w = (-self.gamma * excess).exp().min(1.0);
             u += z * (self.k_v * w * closing / rho2);
         }
@@ -211,7 +239,7 @@ impl KhatibRepulsion {
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let mut u = Vector::ZERO;
-        for obstacle in agent.obstacles {
+        for (_, obstacle) in agent.obstacles() {
             let (rho, a) = obstacle.offset(agent.q);
             if rho > 0.0 && rho <= self.rho0 {
                 u += a * (self.eta * (1.0 / rho - 1.0 / self.rho0) / (rho * rho));
@@ -244,7 +272,7 @@ impl PaperLiteralRepulsion {
         }
         let n_rg = to_goal * (1.0 / rho_g);
         let mut u = Vector::ZERO;
-        for obstacle in agent.obstacles {
+        for (_, obstacle) in agent.obstacles() {
             let (rho, a) = obstacle.offset(agent.q);
             if rho > 0.0 && rho < rho_g {
                 let k = self.eta * (1.0 / rho - 1.0 / rho_g);
@@ -280,7 +308,7 @@ impl GeCuiRepulsion {
         let rho_g = to_goal.norm();
         let n_rg = to_goal.unit_or_zero();
         let mut u = Vector::ZERO;
-        for obstacle in agent.obstacles {
+        for (_, obstacle) in agent.obstacles() {
             let (rho, a) = obstacle.offset(agent.q);
             if rho > 0.0 && rho <= self.rho0 {
                 let gap = 1.0 / rho - 1.0 / self.rho0;

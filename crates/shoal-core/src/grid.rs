@@ -1,0 +1,39 @@
+//! Hashed uniform grids: integer cell coordinates and their hash, shared by the neighbour and obstacle indexes.
+
+use crate::vector::Vector;
+
+/// The cell of `x` in a grid of cubes with side `1/inv` (m).
+#[inline]
+pub(crate) fn cell_of<const D: usize>(x: Vector<D>, inv: f64) -> [i64; D] {
+    x.0.map(|v| (v * inv).floor() as i64)
+}
+
+/// Mixes integer cell coordinates into a 64-bit hash (large odd multipliers, then a final avalanche).
+#[inline]
+pub(crate) fn hash<const D: usize>(c: [i64; D]) -> u64 {
+    const K: [u64; 3] = [
+        0x9E37_79B9_7F4A_7C15,
+        0xC2B2_AE3D_27D4_EB4F,
+        0x1656_67B1_9E37_79F9,
+    ];
+    let mut h = 0u64;
+    for (ck, k) in c.iter().zip(K) {
+        h ^= (*ck as u64).wrapping_mul(k);
+    }
+    h ^= h >> 29;
+    h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h ^ (h >> 32)
+}
+
+/// The 3^D cells around (and including) `home`, in a fixed order.
+pub(crate) fn around<const D: usize>(home: [i64; D]) -> impl Iterator<Item = [i64; D]> {
+    (0..3usize.pow(D as u32)).map(move |offset| {
+        let mut c = home;
+        let mut code = offset;
+        for ck in c.iter_mut() {
+            *ck += (code % 3) as i64 - 1;
+            code /= 3;
+        }
+        c
+    })
+}
