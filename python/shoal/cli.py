@@ -6,6 +6,7 @@ Exit codes: 0 success, 1 a run failed, 2 bad input (nothing is written).
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from pathlib import Path
 
@@ -92,6 +93,18 @@ def cmd_show(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
+# Commands that live in their own modules: each module has HELP, add_arguments(parser) and
+# run(args, console) -> exit code.
+COMMAND_MODULES: dict[str, str] = {}
+
+
+def _module_command(module_name: str):
+    def run(args: argparse.Namespace, console: Console) -> int:
+        return importlib.import_module(module_name).run(args, console)
+
+    return run
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="shoal", description="Plan and simulate swarms of AUVs.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -109,6 +122,11 @@ def parser() -> argparse.ArgumentParser:
     sh = sub.add_parser("show", help="print a scenario, fully resolved, as TOML")
     sh.add_argument("scenario", metavar="SCENARIO")
     sh.set_defaults(func=cmd_show)
+    for name, module_name in COMMAND_MODULES.items():
+        module = importlib.import_module(module_name)
+        command = sub.add_parser(name, help=module.HELP)
+        module.add_arguments(command)
+        command.set_defaults(func=_module_command(module_name))
     return p
 
 
