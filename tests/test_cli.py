@@ -277,7 +277,7 @@ def test_failing_parquet_keeps_the_previous_folder(previous, monkeypatch, tmp_pa
 
     def write_table(table, where, **kwargs):
         calls.append(where)
-        if len(calls) == 2:  # after trajectory.parquet was written: a half-done folder
+        if len(calls) == 1:  # series.parquet, after trajectory.parquet was streamed: a half-done folder
             raise DiskFull("no space left on device")
         return real(table, where, **kwargs)
 
@@ -285,7 +285,7 @@ def test_failing_parquet_keeps_the_previous_folder(previous, monkeypatch, tmp_pa
     monkeypatch.setattr(pq, "write_table", write_table)
     code = main(["run", str(short("paper", tmp_path, duration=6.0)), "--out", str(out), "--no-figures"])
     assert code == 1
-    assert len(calls) == 2
+    assert len(calls) == 1
     assert tree(out) == before
     assert hidden_entries(out) == []
 

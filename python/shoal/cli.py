@@ -44,11 +44,24 @@ def summary_table(runs) -> Table:
     return table
 
 
-def cmd_run(args: argparse.Namespace, console: Console) -> int:
-    from shoal.plot import save_figure, side_by_side_figure
-    from shoal.run import simulate
+def _load_for_run(source: str, args: argparse.Namespace) -> Scenario:
+    """A scenario to run; for the `swarm` family, built from --n, --obstacles and --seed."""
+    family = (args.n, args.obstacles, args.seed)
+    if source == "swarm":
+        from shoal.swarm import DEFAULT_AGENTS, DEFAULT_OBSTACLES, swarm_scenario
 
-    scenarios = [Scenario.load(s) for s in args.scenarios]  # every input checked before anything runs
+        n, obstacles, seed = args.n or DEFAULT_AGENTS, args.obstacles, args.seed or 0
+        return swarm_scenario(n, DEFAULT_OBSTACLES if obstacles is None else obstacles, seed)
+    if any(v is not None for v in family):
+        raise ScenarioError(source, None, None, "--n, --obstacles and --seed apply to the swarm family only")
+    return Scenario.load(source)
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    from shoal.io import stream_run
+    from shoal.plot import save_figure, side_by_side_figure
+
+    scenarios = [_load_for_run(s, args) for s in args.scenarios]  # every input checked before anything runs
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ScenarioError(" ".join(args.scenarios), "name", names, "two scenarios share a name; run folders would clash")
@@ -56,8 +69,8 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     runs = []
     for scenario in scenarios:
         with console.status(f"running {scenario.name} ({scenario.n_agents} AUVs, {scenario.integrator.steps} steps)"):
-            run = simulate(scenario, threads=args.threads)
-            folder = run.save(out / scenario.name, figures=not args.no_figures)
+            folder = out / scenario.name
+            run = stream_run(scenario, folder, threads=args.threads, fields=tuple(args.fields), figures=not args.no_figures)
         console.print(f"[green]wrote[/green] {folder}")
         runs.append(run)
     if len(runs) > 1 and not args.no_figures:
@@ -95,7 +108,9 @@ def cmd_show(args: argparse.Namespace, console: Console) -> int:
 
 # Commands that live in their own modules: each module has HELP, add_arguments(parser) and
 # run(args, console) -> exit code.
-COMMAND_MODULES: dict[str, str] = {}
+COMMAND_MODULES: dict[str, str] = {
+    "bench": "shoal.bench",
+}
 
 
 def _module_command(module_name: str):
@@ -113,6 +128,13 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--out", default="runs", help="output folder (default: runs)")
     run.add_argument("--threads", type=int, default=None, help="engine threads (default: all cores)")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG/SVG figures")
+    run.add_argument("--n", type=int, default=None, help="swarm family: number of AUVs (default 100)")
+    run.add_argument("--obstacles", type=int, default=None, help="swarm family: number of obstacles (default 20)")
+    run.add_argument("--seed", type=int, default=None, help="swarm family: seed of the random layout (default 0)")
+    run.add_argument(
+        "--fields", nargs="+", choices=["positions", "velocities", "controls"],
+        default=["positions", "velocities", "controls"], help="what the trajectory records (default: all)",
+    )
     run.set_defaults(func=cmd_run)
     sc = sub.add_parser("scenarios", help="list the built-in scenarios")
     sc.set_defaults(func=cmd_scenarios)

@@ -24,6 +24,7 @@ import pyarrow.parquet as pq
 
 if TYPE_CHECKING:
     from shoal.run import Run
+    from shoal.scenario import Scenario
 
 AXES = "xyz"
 
@@ -64,63 +65,159 @@ def atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
-def trajectory_table(run: Run) -> pa.Table:
-    """The recorded frames as a long table, one row per (frame, agent)."""
-    f, n, d = run.positions.shape
+#: Recordable fields and their column prefixes: x, y, z; vx, vy, vz; ux, uy, uz.
+FIELDS = {"positions": "", "velocities": "v", "controls": "u"}
+#: Frames are streamed to the trajectory in chunks of about this many bytes of state.
+CHUNK_BYTES = 128 * 2**20
+
+
+def frames_table(step: np.ndarray, t: np.ndarray, arrays: dict[str, np.ndarray], agents: np.ndarray | None = None) -> pa.Table:
+    """Frames as a long table, one row per (frame, agent). ``arrays`` maps a field of FIELDS to its
+    (F, N, D) array; ``agents`` (N,) are the agent ids (default 0..N-1)."""
+    first = next(iter(arrays.values()))
+    f, n, d = first.shape
+    ids = np.arange(n, dtype=np.int32) if agents is None else np.asarray(agents, dtype=np.int32)
     columns: dict[str, Any] = {
-        "step": np.repeat(run.step.astype(np.int64), n),
-        "t": np.repeat(run.t, n),
-        "agent": np.tile(np.arange(n, dtype=np.int32), f),
+        "step": np.repeat(np.asarray(step, dtype=np.int64), n),
+        "t": np.repeat(t, n),
+        "agent": np.tile(ids, f),
     }
-    for prefix, data in (("", run.positions), ("v", run.velocities), ("u", run.controls)):
+    for name, data in arrays.items():
         for k in range(d):
-            columns[f"{prefix}{AXES[k]}"] = data[:, :, k].reshape(-1)
+            columns[f"{FIELDS[name]}{AXES[k]}"] = data[:, :, k].reshape(-1)
     return pa.table(columns)
 
 
-def series_table(run: Run) -> pa.Table:
-    return pa.table({"t": run.t, **{key: np.asarray(value) for key, value in run.series.items()}})
+def _recorded(run: Run) -> dict[str, np.ndarray]:
+    return {name: getattr(run, name) for name in FIELDS if getattr(run, name) is not None}
+
+
+def trajectory_table(run: Run) -> pa.Table:
+    """The recorded frames of an in-memory run as a long table."""
+    return frames_table(run.step, run.t, _recorded(run), run.agents)
+
+
+def series_table(t: np.ndarray, series: dict[str, np.ndarray]) -> pa.Table:
+    return pa.table({"t": t, **{key: np.asarray(value) for key, value in series.items()}})
+
+
+def _write_summary(folder: Path, run: Run, figures: bool) -> None:
+    """Everything but the trajectory: series, metrics, resolved scenario, figures."""
+    pq.write_table(series_table(run.t, run.series), folder / "series.parquet", compression="zstd")
+    (folder / "metrics.json").write_text(json.dumps(run.metrics, indent=2) + "\n", encoding="utf-8")
+    (folder / "scenario.toml").write_text(run.scenario.to_toml(), encoding="utf-8")
+    if figures:
+        from shoal.plot import save_figure, tracks_figure, xy_figure
+
+        save_figure(tracks_figure(run), folder / "tracks")
+        save_figure(xy_figure(run), folder / "xy")
 
 
 def save_run(run: Run, destination: Path, figures: bool = True) -> Path:
-    """Writes the run folder at ``destination`` (replacing any previous one, atomically)."""
+    """Writes the run folder of an in-memory run at ``destination`` (replacing any previous one, atomically)."""
     with atomic_directory(destination) as folder:
         pq.write_table(trajectory_table(run), folder / "trajectory.parquet", compression="zstd")
-        pq.write_table(series_table(run), folder / "series.parquet", compression="zstd")
-        (folder / "metrics.json").write_text(json.dumps(run.metrics, indent=2) + "\n", encoding="utf-8")
-        (folder / "scenario.toml").write_text(run.scenario.to_toml(), encoding="utf-8")
-        if figures:
-            from shoal.plot import save_figure, tracks_figure, xy_figure
-
-            save_figure(tracks_figure(run), folder / "tracks")
-            save_figure(xy_figure(run), folder / "xy")
+        _write_summary(folder, run, figures)
     return destination
 
 
-def load_run(folder: str | Path) -> Run:
-    """Reads a run folder written by :func:`save_run`."""
+def stream_run(
+    scenario: Scenario,
+    destination: Path,
+    *,
+    threads: int | None = None,
+    fields: tuple[str, ...] = tuple(FIELDS),
+    figures: bool = True,
+    max_plotted_agents: int = 1000,
+) -> Run:
+    """Runs ``scenario`` and writes its run folder at ``destination``, streaming the trajectory to
+    Parquet in row groups as the simulation advances, so memory is bounded by one chunk of frames
+    (about CHUNK_BYTES), not by the run's length.
+
+    Returns the run with every metric and the trajectory of at most ``max_plotted_agents`` AUVs
+    (evenly spaced ids, ``run.agents``), read back for the figures.
+    """
+    from shoal import _core
+    from shoal.metrics import summarize
+    from shoal.run import split_metrics
+
+    unknown = set(fields) - set(FIELDS)
+    if unknown or not fields:
+        raise ValueError(f"fields must be a non-empty subset of {sorted(FIELDS)}, got {sorted(fields)}")
+    q, p = scenario.initial_state()
+    n, d = q.shape
+    every = scenario.integrator.record_every
+    frame_bytes = n * d * 8 * len(fields)
+    chunk_steps = max(1, CHUNK_BYTES // frame_bytes) * every
+    keys = {"positions": "q", "velocities": "p", "controls": "u"}
+    with atomic_directory(destination) as folder:
+        sim = _core.Simulation(scenario.world_json(), q, p)
+        writer = None
+        try:
+            remaining = scenario.integrator.steps
+            while remaining > 0:
+                k = min(chunk_steps, remaining)
+                frames = sim.advance(k, every, threads)
+                remaining -= k
+                if len(frames["t"]):
+                    table = frames_table(frames["step"], frames["t"], {f: frames[keys[f]] for f in fields})
+                    if writer is None:
+                        writer = pq.ParquetWriter(folder / "trajectory.parquet", table.schema, compression="zstd")
+                    writer.write_table(table)
+        finally:
+            if writer is not None:
+                writer.close()
+        raw = sim.metrics()
+        run = read_trajectory(folder, scenario, max_agents=max_plotted_agents)
+        run.series, run.metrics = split_metrics(raw)[1], summarize(scenario, raw)
+        _write_summary(folder, run, figures)
+    return run
+
+
+def read_trajectory(folder: Path, scenario: Scenario, max_agents: int | None = None) -> Run:
+    """The trajectory of a run folder as a Run without metrics; at most ``max_agents`` evenly spaced AUVs."""
+    import pyarrow.compute as pc
+
     from shoal.run import Run
+
+    n, d = scenario.n_agents, scenario.dim
+    table = pq.read_table(folder / "trajectory.parquet")
+    ids = np.arange(n)
+    if max_agents is not None and n > max_agents:
+        ids = np.linspace(0, n - 1, max_agents).round().astype(np.int64)
+        table = table.filter(pc.is_in(table["agent"], value_set=pa.array(ids, type=pa.int32())))
+    m = len(ids)
+    f = table.num_rows // m
+    names = set(table.column_names)
+    columns = {name: table[name].to_numpy() for name in names}
+
+    def stack(prefix: str) -> np.ndarray | None:
+        if f"{prefix}x" not in names:
+            return None
+        return np.stack([columns[f"{prefix}{AXES[k]}"].reshape(f, m) for k in range(d)], axis=-1)
+
+    return Run(
+        scenario=scenario,
+        t=columns["t"].reshape(f, m)[:, 0],
+        positions=stack(""),
+        velocities=stack("v"),
+        controls=stack("u"),
+        series={},
+        metrics={},
+        step=columns["step"].reshape(f, m)[:, 0].astype(np.uint64),
+        agents=None if m == n else ids,
+    )
+
+
+def load_run(folder: str | Path, max_agents: int | None = None) -> Run:
+    """Reads a run folder written by :func:`save_run` or :func:`stream_run`."""
     from shoal.scenario import Scenario
 
     folder = Path(folder)
     scenario = Scenario.load(folder / "scenario.toml")
-    table = pq.read_table(folder / "trajectory.parquet").to_pydict()
-    n = scenario.n_agents
-    d = scenario.dim
-    f = len(table["t"]) // n
-
-    def stack(prefix: str) -> np.ndarray:
-        return np.stack([np.asarray(table[f"{prefix}{AXES[k]}"]).reshape(f, n) for k in range(d)], axis=-1)
-
+    run = read_trajectory(folder, scenario, max_agents)
     series = pq.read_table(folder / "series.parquet").to_pydict()
-    t = np.asarray(series.pop("t"))
-    return Run(
-        scenario=scenario,
-        t=t,
-        positions=stack(""),
-        velocities=stack("v"),
-        controls=stack("u"),
-        series={key: np.asarray(value) for key, value in series.items()},
-        metrics=json.loads((folder / "metrics.json").read_text(encoding="utf-8")),
-        step=np.asarray(table["step"]).reshape(f, n)[:, 0].astype(np.uint64),
-    )
+    series.pop("t")
+    run.series = {key: np.asarray(value) for key, value in series.items()}
+    run.metrics = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
+    return run

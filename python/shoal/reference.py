@@ -442,6 +442,14 @@ def repulsion_potential(rho: Any, radius: Any, term: Term) -> Any:
 NEGLIGIBLE = 1e-16   # Shoal's cut-off of the exponential obstacle terms
 
 
+def exponential_reach(radius: Any, term: Term) -> Any:
+    """Distance from the centre (m) beyond which an exponential obstacle term's weight relative to the
+    surface is below NEGLIGIBLE: L (x_R - ln(NEGLIGIBLE)/gamma)^(1/n), with x_R = (R/L)^n."""
+    big_l = np.asarray(repulsion_length(radius, term), dtype=float)
+    x_r = (np.asarray(radius, dtype=float) / big_l) ** term["n"]
+    return _scalar(big_l * (x_r - math.log(NEGLIGIBLE) / term["gamma"]) ** (1.0 / term["n"]))
+
+
 def within_exponential_reach(rho: np.ndarray, radii: np.ndarray, term: Term) -> np.ndarray:
     """Where an exponential obstacle term acts: its weight exp(-gamma[(rho/L)^n - (R/L)^n]) relative to
     the surface is at least NEGLIGIBLE (beyond, the contribution is below double-precision resolution of

@@ -27,11 +27,13 @@ class Run:
     scenario: Scenario
     t: np.ndarray
     positions: np.ndarray
-    velocities: np.ndarray
-    controls: np.ndarray
+    velocities: np.ndarray | None
+    controls: np.ndarray | None
     series: dict[str, np.ndarray]
     metrics: dict[str, Any]
     step: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, dtype=np.uint64))
+    #: Ids (N,) of the AUVs the arrays hold, when they hold only some (a large streamed run); None: all.
+    agents: np.ndarray | None = None
 
     @property
     def name(self) -> str:
@@ -71,6 +73,14 @@ class Run:
 
         return xy_figure(self)
 
+    def view(self, **options: Any):
+        """The interactive replay of this run (:class:`shoal.view.Replay`): shown inline in Jupyter,
+        ``.save("replay.html")`` writes it as one self-contained HTML file. Options: ``max_frames``,
+        ``max_agents``, ``sample_budget`` (see :func:`shoal.view.replay_data`) and ``height`` (px, inline)."""
+        from shoal.view import Replay
+
+        return Replay(self, **options)
+
     def _repr_png_(self) -> bytes:
         import io
 
@@ -97,8 +107,7 @@ def simulate(
     every = record_every or scenario.integrator.record_every
     frames = sim.advance(scenario.integrator.steps, every, threads)
     raw = sim.metrics()
-    series = {key.removeprefix("series_"): value for key, value in raw.items() if key.startswith("series_")}
-    series.pop("t")
+    _, series = split_metrics(raw)
     return Run(
         scenario=scenario,
         t=frames["t"],
@@ -109,3 +118,9 @@ def simulate(
         metrics=summarize(scenario, raw),
         step=frames["step"],
     )
+
+
+def split_metrics(raw: dict[str, Any]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The engine's per-frame series, apart: (t (F,), {name: (F,)})."""
+    series = {key.removeprefix("series_"): value for key, value in raw.items() if key.startswith("series_")}
+    return series.pop("t"), series

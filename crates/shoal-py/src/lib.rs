@@ -152,6 +152,12 @@ impl Simulation {
         with_sim!(&self.inner, s => s.time())
     }
 
+    /// Ordered neighbour pairs (i, j) within the proximity range at the current state.
+    #[getter]
+    fn neighbour_pairs(&self) -> usize {
+        with_sim!(&self.inner, s => s.neighbours().pair_count())
+    }
+
     #[getter]
     fn step(&self) -> u64 {
         with_sim!(&self.inner, s => s.step_count())
