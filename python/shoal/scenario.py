@@ -76,6 +76,15 @@ class Agents(_Model):
         0.0, description="added to every initial speed, direction kept, floored at 0 (m/s): -0.8 is the paper's deceleration"
     )
     speed_scale: float = Field(1.0, ge=0, description="multiplies every initial velocity, ≥ 0")
+    position_jitter: float = Field(
+        0.0, ge=0, description="std of a Gaussian added to each initial coordinate (m), ≥ 0; drawn from the scenario's seed"
+    )
+    velocity_jitter: float = Field(
+        0.0,
+        ge=0,
+        description="std of a Gaussian added to each initial velocity component after speed_offset and speed_scale "
+        "(m/s), ≥ 0; drawn from the scenario's seed",
+    )
 
     @field_validator("positions")
     @classmethod
@@ -90,25 +99,40 @@ class Agents(_Model):
             raise ValueError("give exactly one of agents.positions and agents.grid")
         return self
 
-    def initial_positions(self, dim: int) -> np.ndarray:
-        """(N, D) positions in m."""
+    def initial_positions(self, dim: int, seed: int = 0) -> np.ndarray:
+        """(N, D) positions in m, with ``position_jitter`` (m) noise drawn from ``seed`` when it is > 0."""
         if self.positions is not None:
-            return np.array(self.positions, dtype=float).reshape(len(self.positions), -1)
-        g = self.grid
-        i = np.arange(g.count)
-        offsets = np.zeros((g.count, dim))
-        offsets[:, 0] = i % g.columns
-        offsets[:, 1] = i // g.columns
-        return np.asarray(g.origin, dtype=float) + g.spacing * offsets
+            q = np.array(self.positions, dtype=float).reshape(len(self.positions), -1)
+        else:
+            g = self.grid
+            i = np.arange(g.count)
+            offsets = np.zeros((g.count, dim))
+            offsets[:, 0] = i % g.columns
+            offsets[:, 1] = i // g.columns
+            q = np.asarray(g.origin, dtype=float) + g.spacing * offsets
+        if self.position_jitter > 0.0:
+            q = q + self.position_jitter * _jitter_noise(seed, q.shape)[0]
+        return q
 
-    def initial_velocities(self, n: int, dim: int) -> np.ndarray:
-        """(N, D) velocities in m/s after the speed offset and scale."""
+    def initial_velocities(self, n: int, dim: int, seed: int = 0) -> np.ndarray:
+        """(N, D) velocities in m/s after the speed offset and scale, then ``velocity_jitter`` (m/s) noise
+        drawn from ``seed`` when it is > 0."""
         p = np.zeros((n, dim)) if self.velocities is None else np.array(self.velocities, dtype=float)
         if self.speed_offset != 0.0:
             speed = np.linalg.norm(p, axis=1, keepdims=True)
             factor = np.divide(np.maximum(0.0, speed + self.speed_offset), speed, out=np.zeros_like(speed), where=speed > 0)
             p = p * factor
-        return p * self.speed_scale
+        p = p * self.speed_scale
+        if self.velocity_jitter > 0.0:
+            p = p + self.velocity_jitter * _jitter_noise(seed, p.shape)[1]
+        return p
+
+
+def _jitter_noise(seed: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Standard normal noise for the positions and the velocities, in this order, from
+    ``numpy.random.default_rng(seed)``: each is the same for a seed whatever the other's magnitude."""
+    rng = np.random.default_rng(seed)
+    return rng.standard_normal(shape), rng.standard_normal(shape)
 
 
 class ControllerSpec(_Model):
@@ -192,6 +216,8 @@ class Scenario(_Model):
             raise ScenarioError(
                 source, "agents.velocities", f"{len(self.agents.velocities)} rows", f"must have one row per agent ({n})"
             )
+        if self.seed < 0 and (self.agents.position_jitter > 0 or self.agents.velocity_jitter > 0):
+            raise ScenarioError(source, "seed", self.seed, "must be ≥ 0 when agents.position_jitter or agents.velocity_jitter is set")
         q, p = self.initial_state()
         try:
             _core.validate(self.world_json(), q, p)
@@ -214,8 +240,9 @@ class Scenario(_Model):
     # ---- what the engine consumes ---------------------------------------------------------------------
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, p), each (N, D): positions in m and velocities in m/s."""
-        q = self.agents.initial_positions(self.dim)
-        return np.ascontiguousarray(q), np.ascontiguousarray(self.agents.initial_velocities(len(q), self.dim))
+        q = self.agents.initial_positions(self.dim, self.seed)
+        p = self.agents.initial_velocities(len(q), self.dim, self.seed)
+        return np.ascontiguousarray(q), np.ascontiguousarray(p)
 
     def world(self) -> dict[str, Any]:
         """The world description the engine and :mod:`shoal.reference` consume."""
