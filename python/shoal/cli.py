@@ -109,6 +109,8 @@ def cmd_show(args: argparse.Namespace, console: Console) -> int:
 # Commands that live in their own modules: each module has HELP, add_arguments(parser) and
 # run(args, console) -> exit code.
 COMMAND_MODULES: dict[str, str] = {
+    "animate": "shoal.animate",
+    "view": "shoal.view",
     "bench": "shoal.bench",
 }
 

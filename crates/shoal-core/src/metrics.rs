@@ -1,7 +1,9 @@
 //! Safety and performance measures, accumulated at every step (not only at recorded frames), so a close
 //! pass between two frames is never missed.
 
+use crate::control::PARALLEL_MIN_AGENTS;
 use crate::neighbors::Neighbours;
+use rayon::prelude::*;
 use crate::spec::World;
 use crate::vector::Vector;
 
@@ -68,55 +70,85 @@ impl Metrics {
         }
     }
 
-    /// Measures the state at time t: clearances, arrivals and separations.
-    pub fn observe_state<const D: usize>(
-        &mut self,
-        world: &World<D>,
-        t: f64,
-        q: &[Vector<D>],
-        neighbours: &Neighbours,
-    ) {
-        let target = world.controller.target();
+    /// Measures the state at time t: clearances, arrivals and separations (in parallel for large swarms;
+    /// each agent's record depends only on its own data, and ties in the separation go to the lowest pair,
+    /// so the result does not depend on the thread count).
+    pub fn observe_state<const D: usize>(&mut self, world: &World<D>, t: f64, q: &[Vector<D>], neighbours: &Neighbours) {
+        let controller = &world.controller;
+        let obstacles = controller.obstacles();
+        let target = controller.target();
         let safe2 = world.safe_radius * world.safe_radius;
-        for (i, &qi) in q.iter().enumerate() {
-            let obstacles = world.controller.obstacles();
-            for &k in world.controller.nearby_obstacles(qi) {
-                let (k, obstacle) = (k as usize, &obstacles[k as usize]);
+        let one = |(i, ((clearance, (when, which)), arrival)): (usize, ((&mut f64, (&mut f64, &mut i64)), &mut f64))| {
+            let qi = q[i];
+            for &k in controller.nearby_obstacles(qi) {
+                let obstacle = &obstacles[k as usize];
                 // Only a centre distance below (current minimum + R) can set a new minimum: compare
                 // squares first and take the root only then.
-                let reach = self.min_clearance[i] + obstacle.radius;
+                let reach = *clearance + obstacle.radius;
                 if reach > 0.0 && (qi - obstacle.centre).norm_squared() >= reach * reach {
                     continue;
                 }
                 let c = obstacle.clearance(qi);
-                if c < self.min_clearance[i] {
-                    self.min_clearance[i] = c;
-                    self.min_clearance_time[i] = t;
-                    self.min_clearance_obstacle[i] = k as i64;
+                if c < *clearance {
+                    (*clearance, *when, *which) = (c, t, k as i64);
                 }
             }
-            if self.arrival_time[i].is_nan() && (qi - target).norm_squared() <= safe2 {
-                self.arrival_time[i] = t;
+            if arrival.is_nan() && (qi - target).norm_squared() <= safe2 {
+                *arrival = t;
             }
+            // This agent's closest neighbour of higher index: (distance, j).
+            let mut closest = (f64::INFINITY, 0usize);
             for &j in neighbours.of(i) {
                 let j = j as usize;
                 if j > i {
                     let s = (q[j] - qi).norm();
-                    if s < self.min_separation {
-                        self.min_separation = s;
-                        self.min_separation_time = t;
-                        self.min_separation_pair = (i as i64, j as i64);
+                    if s < closest.0 {
+                        closest = (s, j);
                     }
                 }
+            }
+            closest
+        };
+        let closest: Vec<(f64, usize)> = if q.len() >= PARALLEL_MIN_AGENTS {
+            self.min_clearance
+                .par_iter_mut()
+                .zip(self.min_clearance_time.par_iter_mut().zip(self.min_clearance_obstacle.par_iter_mut()))
+                .zip(self.arrival_time.par_iter_mut())
+                .enumerate()
+                .with_min_len(256)
+                .map(one)
+                .collect()
+        } else {
+            self.min_clearance
+                .iter_mut()
+                .zip(self.min_clearance_time.iter_mut().zip(self.min_clearance_obstacle.iter_mut()))
+                .zip(self.arrival_time.iter_mut())
+                .enumerate()
+                .map(one)
+                .collect()
+        };
+        for (i, (s, j)) in closest.into_iter().enumerate() {
+            if s < self.min_separation {
+                self.min_separation = s;
+                self.min_separation_time = t;
+                self.min_separation_pair = (i as i64, j as i64);
             }
         }
     }
 
     /// Accounts for one integration step: the control `u` applied for dt and the new velocities `p`.
     pub fn observe_step<const D: usize>(&mut self, dt: f64, p: &[Vector<D>], u: &[Vector<D>]) {
-        for i in 0..p.len() {
-            self.path_length[i] += dt * p[i].norm();
-            self.control_effort[i] += dt * u[i].norm_squared();
+        let one = |((path, effort), (pi, ui)): ((&mut f64, &mut f64), (&Vector<D>, &Vector<D>))| {
+            *path += dt * pi.norm();
+            *effort += dt * ui.norm_squared();
+        };
+        if p.len() >= PARALLEL_MIN_AGENTS {
+            (self.path_length.par_iter_mut().zip(self.control_effort.par_iter_mut()))
+                .zip(p.par_iter().zip(u.par_iter()))
+                .with_min_len(256)
+                .for_each(one);
+        } else {
+            (self.path_length.iter_mut().zip(self.control_effort.iter_mut())).zip(p.iter().zip(u.iter())).for_each(one);
         }
     }
 
