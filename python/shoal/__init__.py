@@ -9,5 +9,6 @@ from shoal.controller import Controller
 from shoal.errors import ScenarioError
 from shoal.run import Run, simulate
 from shoal.scenario import Scenario, builtin_names
+from shoal import sweep  # a callable module: shoal.sweep(...) runs a sweep and returns its results
 
-__all__ = ["Controller", "Run", "Scenario", "ScenarioError", "builtin_names", "simulate"]
+__all__ = ["Controller", "Run", "Scenario", "ScenarioError", "builtin_names", "simulate", "sweep"]

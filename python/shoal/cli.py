@@ -112,6 +112,8 @@ COMMAND_MODULES: dict[str, str] = {
     "animate": "shoal.animate",
     "view": "shoal.view",
     "bench": "shoal.bench",
+    "sweep": "shoal.sweep",
+    "compare": "shoal.compare",
 }
 
 

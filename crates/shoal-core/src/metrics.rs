@@ -3,9 +3,9 @@
 
 use crate::control::PARALLEL_MIN_AGENTS;
 use crate::neighbors::Neighbours;
-use rayon::prelude::*;
 use crate::spec::World;
 use crate::vector::Vector;
+use rayon::prelude::*;
 
 /// Fallback neighbour-search radius (m) for separations and the proximity graph without a formation term.
 pub const DEFAULT_PROXIMITY_RANGE: f64 = 10.0;
@@ -73,12 +73,21 @@ impl Metrics {
     /// Measures the state at time t: clearances, arrivals and separations (in parallel for large swarms;
     /// each agent's record depends only on its own data, and ties in the separation go to the lowest pair,
     /// so the result does not depend on the thread count).
-    pub fn observe_state<const D: usize>(&mut self, world: &World<D>, t: f64, q: &[Vector<D>], neighbours: &Neighbours) {
+    pub fn observe_state<const D: usize>(
+        &mut self,
+        world: &World<D>,
+        t: f64,
+        q: &[Vector<D>],
+        neighbours: &Neighbours,
+    ) {
         let controller = &world.controller;
         let obstacles = controller.obstacles();
         let target = controller.target();
         let safe2 = world.safe_radius * world.safe_radius;
-        let one = |(i, ((clearance, (when, which)), arrival)): (usize, ((&mut f64, (&mut f64, &mut i64)), &mut f64))| {
+        let one = |(i, ((clearance, (when, which)), arrival)): (
+            usize,
+            ((&mut f64, (&mut f64, &mut i64)), &mut f64),
+        )| {
             let qi = q[i];
             for &k in controller.nearby_obstacles(qi) {
                 let obstacle = &obstacles[k as usize];
@@ -112,7 +121,11 @@ impl Metrics {
         let closest: Vec<(f64, usize)> = if q.len() >= PARALLEL_MIN_AGENTS {
             self.min_clearance
                 .par_iter_mut()
-                .zip(self.min_clearance_time.par_iter_mut().zip(self.min_clearance_obstacle.par_iter_mut()))
+                .zip(
+                    self.min_clearance_time
+                        .par_iter_mut()
+                        .zip(self.min_clearance_obstacle.par_iter_mut()),
+                )
                 .zip(self.arrival_time.par_iter_mut())
                 .enumerate()
                 .with_min_len(256)
@@ -121,7 +134,11 @@ impl Metrics {
         } else {
             self.min_clearance
                 .iter_mut()
-                .zip(self.min_clearance_time.iter_mut().zip(self.min_clearance_obstacle.iter_mut()))
+                .zip(
+                    self.min_clearance_time
+                        .iter_mut()
+                        .zip(self.min_clearance_obstacle.iter_mut()),
+                )
                 .zip(self.arrival_time.iter_mut())
                 .enumerate()
                 .map(one)
@@ -143,12 +160,20 @@ impl Metrics {
             *effort += dt * ui.norm_squared();
         };
         if p.len() >= PARALLEL_MIN_AGENTS {
-            (self.path_length.par_iter_mut().zip(self.control_effort.par_iter_mut()))
-                .zip(p.par_iter().zip(u.par_iter()))
-                .with_min_len(256)
-                .for_each(one);
+            (self
+                .path_length
+                .par_iter_mut()
+                .zip(self.control_effort.par_iter_mut()))
+            .zip(p.par_iter().zip(u.par_iter()))
+            .with_min_len(256)
+            .for_each(one);
         } else {
-            (self.path_length.iter_mut().zip(self.control_effort.iter_mut())).zip(p.iter().zip(u.iter())).for_each(one);
+            (self
+                .path_length
+                .iter_mut()
+                .zip(self.control_effort.iter_mut()))
+            .zip(p.iter().zip(u.iter()))
+            .for_each(one);
         }
     }
 

@@ -111,58 +111,74 @@ impl CellList {
 
         let r2 = r * r;
         let (starts, sorted) = (&self.bucket_start, &self.sorted);
-        let query = |i: usize, found: &mut Vec<u32>| {
-            let qi = q[i];
-            let home = cell(qi);
-            let mut seen = [u64::MAX; 27];
-            let mut seen_len = 0;
-            for c in around(home) {
-                let b = hash(c) & mask;
-                // Two neighbouring cells can share a bucket; visit each bucket once.
-                if seen[..seen_len].contains(&b) {
-                    continue;
-                }
-                seen[seen_len] = b;
-                seen_len += 1;
-                for &j in &sorted[starts[b as usize] as usize..starts[b as usize + 1] as usize] {
-                    if j as usize != i && (q[j as usize] - qi).norm_squared() < r2 {
-                        found.push(j);
+        // Agents are visited in bucket order, so consecutive agents often share a cell and reuse the
+        // candidates gathered from the 3^D cells around it (copied side by side for locality).
+        let run = |range: std::ops::Range<usize>| {
+            let mut ids: Vec<u32> = Vec::new();
+            let mut counts: Vec<(u32, u32)> = Vec::with_capacity(range.len());
+            let mut home: Option<[i64; D]> = None;
+            let (mut cand_ids, mut cand_q): (Vec<u32>, Vec<Vector<D>>) = (Vec::new(), Vec::new());
+            for &i in &sorted[range] {
+                let qi = q[i as usize];
+                let c = cell(qi);
+                if home != Some(c) {
+                    home = Some(c);
+                    cand_ids.clear();
+                    cand_q.clear();
+                    let mut seen = [u64::MAX; 27];
+                    let mut seen_len = 0;
+                    for cc in around(c) {
+                        let b = hash(cc) & mask;
+                        // Two neighbouring cells can share a bucket; gather each bucket once.
+                        if seen[..seen_len].contains(&b) {
+                            continue;
+                        }
+                        seen[seen_len] = b;
+                        seen_len += 1;
+                        let members =
+                            &sorted[starts[b as usize] as usize..starts[b as usize + 1] as usize];
+                        cand_ids.extend_from_slice(members);
+                        cand_q.extend(members.iter().map(|&j| q[j as usize]));
                     }
                 }
-            }
-        };
-
-        out.offsets.reserve(n + 1);
-        out.offsets.push(0);
-        let query_sorted = |i: usize, ids: &mut Vec<u32>| {
-            let start = ids.len();
-            query(i, ids);
-            ids[start..].sort_unstable();
-        };
-        if n < crate::control::PARALLEL_MIN_AGENTS {
-            for i in 0..n {
-                query_sorted(i, &mut out.ids);
-                out.offsets.push(out.ids.len());
-            }
-            return;
-        }
-        // Each chunk of agents fills its own lists; chunks are joined in agent order.
-        let chunks: Vec<(Vec<u32>, Vec<usize>)> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let mut ids = Vec::new();
-                let mut ends = Vec::with_capacity(CHUNK);
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    query_sorted(i, &mut ids);
-                    ends.push(ids.len());
+                let start = ids.len();
+                for (&j, &qj) in cand_ids.iter().zip(&cand_q) {
+                    if j != i && (qj - qi).norm_squared() < r2 {
+                        ids.push(j);
+                    }
                 }
-                (ids, ends)
-            })
-            .collect();
-        for (ids, ends) in chunks {
-            let base = out.ids.len();
-            out.ids.extend_from_slice(&ids);
-            out.offsets.extend(ends.iter().map(|e| base + e));
+                ids[start..].sort_unstable();
+                counts.push((i, (ids.len() - start) as u32));
+            }
+            (ids, counts)
+        };
+        let parts: Vec<(Vec<u32>, Vec<(u32, u32)>)> = if n < crate::control::PARALLEL_MIN_AGENTS {
+            vec![run(0..n)]
+        } else {
+            (0..n.div_ceil(CHUNK))
+                .into_par_iter()
+                .map(|c| run(c * CHUNK..((c + 1) * CHUNK).min(n)))
+                .collect()
+        };
+        // Scatter the lists back into agent order.
+        out.offsets.resize(n + 1, 0);
+        for (_, counts) in &parts {
+            for &(i, count) in counts {
+                out.offsets[i as usize + 1] = count as usize;
+            }
+        }
+        for i in 0..n {
+            out.offsets[i + 1] += out.offsets[i];
+        }
+        out.ids.resize(out.offsets[n], 0);
+        for (ids, counts) in &parts {
+            let mut at = 0;
+            for &(i, count) in counts {
+                let start = out.offsets[i as usize];
+                out.ids[start..start + count as usize]
+                    .copy_from_slice(&ids[at..at + count as usize]);
+                at += count as usize;
+            }
         }
     }
 }

@@ -100,11 +100,18 @@ impl ObstacleIndex {
                 }
             }
         };
-        let cell = reach.iter().copied().fold(0.0, f64::max).max(1e-9);
+        let cell = reach
+            .iter()
+            .zip(obstacles)
+            .map(|(r, o)| r.max(o.radius))
+            .fold(0.0, f64::max)
+            .max(1e-9);
         let inv = 1.0 / cell;
         // Each obstacle goes into every cell its reach's bounding box touches (reach ≤ cell side).
         let mut entries: Vec<(u64, u32)> = Vec::new();
         for (k, (o, r)) in obstacles.iter().zip(&reach).enumerate() {
+            // At least the radius, so every obstacle that contains a point is a candidate there.
+            let r = &r.max(o.radius);
             let lo = cell_of(o.centre - Vector([*r; D]), inv);
             let hi = cell_of(o.centre + Vector([*r; D]), inv);
             // The box spans at most three cells per axis: lo..=lo+2.

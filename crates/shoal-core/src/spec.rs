@@ -112,7 +112,10 @@ impl<const D: usize> World<D> {
                     "must be finite",
                 ));
             }
-            for (k, obstacle) in self.controller.obstacles().iter().enumerate() {
+            let obstacles = self.controller.obstacles();
+            // Every obstacle that contains a point is among its nearby ones (reach ≥ radius).
+            for &k in self.controller.nearby_obstacles(*qi) {
+                let obstacle = &obstacles[k as usize];
                 if obstacle.clearance(*qi) <= 0.0 {
                     return Err(Error::invalid(
                         format!("agents.positions[{i}]"),
