@@ -25,8 +25,9 @@
 //! let mut sim = Simulation::new(world, &[0.0, 0.0], &[0.0, 0.0]).unwrap();
 //! let mut frames = Frames::default();
 //! sim.advance(3000, 100, &mut frames);
-//! assert!(!sim.metrics().arrival_time[0].is_nan(), "the AUV reached the safe area");
-//! assert!(sim.metrics().min_clearance[0] > 0.0, "without touching the obstacle");
+//! let auv = sim.metrics().agents[0];
+//! assert!(!auv.arrival_time.is_nan(), "the AUV reached the safe area");
+//! assert!(auv.min_clearance > 0.0, "without touching the obstacle");
 //! ```
 
 pub mod control;

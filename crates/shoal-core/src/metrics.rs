@@ -10,23 +10,42 @@ use rayon::prelude::*;
 /// Fallback neighbour-search radius (m) for separations and the proximity graph without a formation term.
 pub const DEFAULT_PROXIMITY_RANGE: f64 = 10.0;
 
-/// Per-agent and swarm-wide measures of a run so far. Times in s, distances in m.
+/// One agent's measures so far. Times in s, distances in m.
+#[derive(Clone, Copy, Debug)]
+pub struct AgentRecord {
+    /// Smallest signed distance to any obstacle surface (m); +∞ without obstacles. With many obstacles
+    /// only those within reach of the obstacle terms are measured, so a clearance larger than that
+    /// reach may read as +∞.
+    pub min_clearance: f64,
+    /// When that smallest clearance happened (s).
+    pub min_clearance_time: f64,
+    /// Which obstacle it was (index), or -1 without obstacles.
+    pub min_clearance_obstacle: i64,
+    /// First time within the safe area (s), NaN if never.
+    pub arrival_time: f64,
+    /// Distance travelled (m).
+    pub path_length: f64,
+    /// Control effort `Σ_k ‖u_k‖² dt` (m²/s³).
+    pub control_effort: f64,
+}
+
+impl Default for AgentRecord {
+    fn default() -> Self {
+        AgentRecord {
+            min_clearance: f64::INFINITY,
+            min_clearance_time: f64::NAN,
+            min_clearance_obstacle: -1,
+            arrival_time: f64::NAN,
+            path_length: 0.0,
+            control_effort: 0.0,
+        }
+    }
+}
+
+/// Per-agent and swarm-wide measures of a run so far.
 #[derive(Clone, Debug, Default)]
 pub struct Metrics {
-    /// Smallest signed distance from each agent to any obstacle surface (m); +∞ without obstacles. With
-    /// many obstacles only those within reach of the obstacle terms are measured, so a clearance larger
-    /// than that reach may read as +∞.
-    pub min_clearance: Vec<f64>,
-    /// When that smallest clearance happened (s).
-    pub min_clearance_time: Vec<f64>,
-    /// Which obstacle it was (index), or -1 without obstacles.
-    pub min_clearance_obstacle: Vec<i64>,
-    /// First time each agent was within the safe area (s), NaN if never.
-    pub arrival_time: Vec<f64>,
-    /// Distance travelled by each agent (m).
-    pub path_length: Vec<f64>,
-    /// Control effort `Σ_k ‖u_i,k‖² dt` of each agent (m²/s³).
-    pub control_effort: Vec<f64>,
+    pub agents: Vec<AgentRecord>,
     /// Smallest distance between two agents closer than the proximity range (m); +∞ if no pair ever was.
     pub min_separation: f64,
     pub min_separation_time: f64,
@@ -56,18 +75,18 @@ pub struct Series {
 impl Metrics {
     pub fn new(n: usize) -> Self {
         Metrics {
-            min_clearance: vec![f64::INFINITY; n],
-            min_clearance_time: vec![f64::NAN; n],
-            min_clearance_obstacle: vec![-1; n],
-            arrival_time: vec![f64::NAN; n],
-            path_length: vec![0.0; n],
-            control_effort: vec![0.0; n],
+            agents: vec![AgentRecord::default(); n],
             min_separation: f64::INFINITY,
             min_separation_time: f64::NAN,
             min_separation_pair: (-1, -1),
             series: Series::default(),
             components: UnionFind::default(),
         }
+    }
+
+    /// One field of every agent's record, in agent order.
+    pub fn per_agent<T>(&self, field: impl Fn(&AgentRecord) -> T) -> Vec<T> {
+        self.agents.iter().map(field).collect()
     }
 
     /// Measures the state at time t: clearances, arrivals and separations (in parallel for large swarms;
@@ -84,26 +103,25 @@ impl Metrics {
         let obstacles = controller.obstacles();
         let target = controller.target();
         let safe2 = world.safe_radius * world.safe_radius;
-        let one = |(i, ((clearance, (when, which)), arrival)): (
-            usize,
-            ((&mut f64, (&mut f64, &mut i64)), &mut f64),
-        )| {
+        let one = |(i, record): (usize, &mut AgentRecord)| {
             let qi = q[i];
             for &k in controller.nearby_obstacles(qi) {
                 let obstacle = &obstacles[k as usize];
                 // Only a centre distance below (current minimum + R) can set a new minimum: compare
                 // squares first and take the root only then.
-                let reach = *clearance + obstacle.radius;
+                let reach = record.min_clearance + obstacle.radius;
                 if reach > 0.0 && (qi - obstacle.centre).norm_squared() >= reach * reach {
                     continue;
                 }
                 let c = obstacle.clearance(qi);
-                if c < *clearance {
-                    (*clearance, *when, *which) = (c, t, k as i64);
+                if c < record.min_clearance {
+                    record.min_clearance = c;
+                    record.min_clearance_time = t;
+                    record.min_clearance_obstacle = k as i64;
                 }
             }
-            if arrival.is_nan() && (qi - target).norm_squared() <= safe2 {
-                *arrival = t;
+            if record.arrival_time.is_nan() && (qi - target).norm_squared() <= safe2 {
+                record.arrival_time = t;
             }
             // This agent's closest neighbour of higher index: (distance, j).
             let mut closest = (f64::INFINITY, 0usize);
@@ -119,30 +137,14 @@ impl Metrics {
             closest
         };
         let closest: Vec<(f64, usize)> = if q.len() >= PARALLEL_MIN_AGENTS {
-            self.min_clearance
+            self.agents
                 .par_iter_mut()
-                .zip(
-                    self.min_clearance_time
-                        .par_iter_mut()
-                        .zip(self.min_clearance_obstacle.par_iter_mut()),
-                )
-                .zip(self.arrival_time.par_iter_mut())
                 .enumerate()
                 .with_min_len(256)
                 .map(one)
                 .collect()
         } else {
-            self.min_clearance
-                .iter_mut()
-                .zip(
-                    self.min_clearance_time
-                        .iter_mut()
-                        .zip(self.min_clearance_obstacle.iter_mut()),
-                )
-                .zip(self.arrival_time.iter_mut())
-                .enumerate()
-                .map(one)
-                .collect()
+            self.agents.iter_mut().enumerate().map(one).collect()
         };
         for (i, (s, j)) in closest.into_iter().enumerate() {
             if s < self.min_separation {
@@ -155,25 +157,21 @@ impl Metrics {
 
     /// Accounts for one integration step: the control `u` applied for dt and the new velocities `p`.
     pub fn observe_step<const D: usize>(&mut self, dt: f64, p: &[Vector<D>], u: &[Vector<D>]) {
-        let one = |((path, effort), (pi, ui)): ((&mut f64, &mut f64), (&Vector<D>, &Vector<D>))| {
-            *path += dt * pi.norm();
-            *effort += dt * ui.norm_squared();
+        let one = |(record, (pi, ui)): (&mut AgentRecord, (&Vector<D>, &Vector<D>))| {
+            record.path_length += dt * pi.norm();
+            record.control_effort += dt * ui.norm_squared();
         };
         if p.len() >= PARALLEL_MIN_AGENTS {
-            (self
-                .path_length
+            self.agents
                 .par_iter_mut()
-                .zip(self.control_effort.par_iter_mut()))
-            .zip(p.par_iter().zip(u.par_iter()))
-            .with_min_len(256)
-            .for_each(one);
+                .zip(p.par_iter().zip(u.par_iter()))
+                .with_min_len(256)
+                .for_each(one);
         } else {
-            (self
-                .path_length
+            self.agents
                 .iter_mut()
-                .zip(self.control_effort.iter_mut()))
-            .zip(p.iter().zip(u.iter()))
-            .for_each(one);
+                .zip(p.iter().zip(u.iter()))
+                .for_each(one);
         }
     }
 
@@ -225,8 +223,12 @@ impl Metrics {
         } else {
             f64::NAN
         });
-        s.arrived
-            .push(self.arrival_time.iter().filter(|a| !a.is_nan()).count() as u32);
+        s.arrived.push(
+            self.agents
+                .iter()
+                .filter(|a| !a.arrival_time.is_nan())
+                .count() as u32,
+        );
     }
 }
 

@@ -66,6 +66,9 @@ pub struct CellList {
 
 const CHUNK: usize = 1024;
 
+/// Neighbour ids of a chunk of agents, and (agent, count) for each list, in the chunk's order.
+type ListsOfChunk = (Vec<u32>, Vec<(u32, u32)>);
+
 /// Up to this many agents, testing every pair is cheaper than hashing cells (and gives the same lists).
 const BRUTE_FORCE_MAX: usize = 48;
 
@@ -152,7 +155,7 @@ impl CellList {
             }
             (ids, counts)
         };
-        let parts: Vec<(Vec<u32>, Vec<(u32, u32)>)> = if n < crate::control::PARALLEL_MIN_AGENTS {
+        let parts: Vec<ListsOfChunk> = if n < crate::control::PARALLEL_MIN_AGENTS {
             vec![run(0..n)]
         } else {
             (0..n.div_ceil(CHUNK))

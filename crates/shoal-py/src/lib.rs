@@ -167,15 +167,30 @@ impl Simulation {
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let m = with_sim!(&self.inner, s => s.metrics().clone());
         let out = PyDict::new(py);
-        out.set_item("min_clearance", m.min_clearance.into_pyarray(py))?;
-        out.set_item("min_clearance_time", m.min_clearance_time.into_pyarray(py))?;
+        out.set_item(
+            "min_clearance",
+            m.per_agent(|a| a.min_clearance).into_pyarray(py),
+        )?;
+        out.set_item(
+            "min_clearance_time",
+            m.per_agent(|a| a.min_clearance_time).into_pyarray(py),
+        )?;
         out.set_item(
             "min_clearance_obstacle",
-            m.min_clearance_obstacle.into_pyarray(py),
+            m.per_agent(|a| a.min_clearance_obstacle).into_pyarray(py),
         )?;
-        out.set_item("arrival_time", m.arrival_time.into_pyarray(py))?;
-        out.set_item("path_length", m.path_length.into_pyarray(py))?;
-        out.set_item("control_effort", m.control_effort.into_pyarray(py))?;
+        out.set_item(
+            "arrival_time",
+            m.per_agent(|a| a.arrival_time).into_pyarray(py),
+        )?;
+        out.set_item(
+            "path_length",
+            m.per_agent(|a| a.path_length).into_pyarray(py),
+        )?;
+        out.set_item(
+            "control_effort",
+            m.per_agent(|a| a.control_effort).into_pyarray(py),
+        )?;
         out.set_item("min_separation", m.min_separation)?;
         out.set_item("min_separation_time", m.min_separation_time)?;
         out.set_item("min_separation_pair", m.min_separation_pair)?;
