@@ -31,6 +31,33 @@ impl Neighbours {
         self.ids.len()
     }
 
+    /// Storage index of j in agent i's list (j must be a neighbour of i).
+    #[inline]
+    pub fn entry_of(&self, i: usize, j: u32) -> usize {
+        self.offsets[i]
+            + self
+                .of(i)
+                .binary_search(&j)
+                .expect("neighbour lists are symmetric")
+    }
+
+    /// Where agent i's list starts in storage order.
+    #[inline]
+    pub fn offset(&self, i: usize) -> usize {
+        self.offsets[i]
+    }
+
+    /// `values` (one per stored entry) cut into one mutable slice per agent, aligned with [`Self::of`].
+    pub fn split_per_agent<'a, T>(&self, mut values: &'a mut [T]) -> Vec<&'a mut [T]> {
+        let mut out = Vec::with_capacity(self.offsets.len().saturating_sub(1));
+        for w in self.offsets.windows(2) {
+            let (head, tail) = values.split_at_mut(w[1] - w[0]);
+            out.push(head);
+            values = tail;
+        }
+        out
+    }
+
     /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
     pub fn brute_force<const D: usize>(q: &[Vector<D>], r: f64) -> Self {
         let mut out = Neighbours::default();

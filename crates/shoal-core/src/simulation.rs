@@ -1,6 +1,6 @@
 //! The step loop: evaluate every control from the read-only state, then integrate; record every k-th step.
 
-use crate::control::Term;
+use crate::control::{Scratch, Term};
 use crate::dynamics::integrate;
 use crate::error::{Error, Result};
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
@@ -62,6 +62,7 @@ pub struct Simulation<const D: usize> {
     step: u64,
     cells: CellList,
     neighbours: Neighbours,
+    scratch: Scratch<D>,
     metrics: Metrics,
     lattice_spacing: Option<f64>,
 }
@@ -92,6 +93,7 @@ impl<const D: usize> Simulation<D> {
             step: 0,
             cells: CellList::default(),
             neighbours: Neighbours::default(),
+            scratch: Scratch::default(),
             metrics: Metrics::new(n),
             lattice_spacing,
         };
@@ -144,9 +146,13 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self) {
         let range = self.proximity_range();
         self.cells.build(&self.q, range, &mut self.neighbours);
-        self.world
-            .controller
-            .control(&self.q, &self.p, &self.neighbours, &mut self.u);
+        self.world.controller.control(
+            &self.q,
+            &self.p,
+            &self.neighbours,
+            &mut self.scratch,
+            &mut self.u,
+        );
         let t = self.time();
         self.metrics
             .observe_state(&self.world, t, &self.q, &self.neighbours);
