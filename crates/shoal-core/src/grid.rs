@@ -5,7 +5,19 @@ use crate::vector::Vector;
 /// The cell of `x` in a grid of cubes with side `1/inv` (m).
 #[inline]
 pub(crate) fn cell_of<const D: usize>(x: Vector<D>, inv: f64) -> [i64; D] {
-    x.0.map(|v| (v * inv).floor() as i64)
+    x.0.map(|v| floor(v * inv))
+}
+
+/// `⌊x⌋` as an integer, without a libm call on targets that lack a rounding instruction (saturating
+/// like `as`; NaN gives 0).
+#[inline]
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t - 1
+    } else {
+        t
+    }
 }
 
 /// Mixes integer cell coordinates into a 64-bit hash (large odd multipliers, then a final avalanche).
@@ -27,13 +39,27 @@ pub(crate) fn hash<const D: usize>(c: [i64; D]) -> u64 {
 
 /// The 3^D cells around (and including) `home`, in a fixed order.
 pub(crate) fn around<const D: usize>(home: [i64; D]) -> impl Iterator<Item = [i64; D]> {
-    (0..3usize.pow(D as u32)).map(move |offset| {
+    let offsets: &'static [[i64; 3]] = if D == 2 { &OFFSETS[9..18] } else { &OFFSETS };
+    offsets.iter().map(move |o| {
         let mut c = home;
-        let mut code = offset;
-        for ck in c.iter_mut() {
-            *ck += (code % 3) as i64 - 1;
-            code /= 3;
+        for (ck, ok) in c.iter_mut().zip(o) {
+            *ck += ok;
         }
         c
     })
 }
+
+/// {-1, 0, 1}^3 with the z offset slowest, so that entries 9..18 (z = 0) are {-1, 0, 1}^2.
+const OFFSETS: [[i64; 3]; 27] = {
+    let mut out = [[0i64; 3]; 27];
+    let mut k = 0;
+    while k < 27 {
+        out[k] = [
+            (k % 3) as i64 - 1,
+            ((k / 3) % 3) as i64 - 1,
+            (k / 9) as i64 - 1,
+        ];
+        k += 1;
+    }
+    out
+};

@@ -123,18 +123,18 @@ impl Metrics {
             if record.arrival_time.is_nan() && (qi - target).norm_squared() <= safe2 {
                 record.arrival_time = t;
             }
-            // This agent's closest neighbour of higher index: (distance, j).
+            // This agent's closest neighbour of higher index: (distance, j), compared squared.
             let mut closest = (f64::INFINITY, 0usize);
             for &j in neighbours.of(i) {
                 let j = j as usize;
                 if j > i {
-                    let s = (q[j] - qi).norm();
-                    if s < closest.0 {
-                        closest = (s, j);
+                    let s2 = (q[j] - qi).norm_squared();
+                    if s2 < closest.0 {
+                        closest = (s2, j);
                     }
                 }
             }
-            closest
+            (closest.0.sqrt(), closest.1)
         };
         let closest: Vec<(f64, usize)> = if q.len() >= PARALLEL_MIN_AGENTS {
             self.agents
