@@ -265,11 +265,11 @@ def test_save_figure_failure_midway_cleans_up(tmp_path, monkeypatch):
     fig = plot.tracks_figure(fake_run(n=2))
     real = fig.savefig
 
-    def flaky(fh, **kw):
+    def flaky(target, **kw):
         if kw.get("format") == "svg":
-            fh.write(b"partial")
+            Path(target).write_bytes(b"partial")
             raise RuntimeError("disk full")
-        return real(fh, **kw)
+        return real(target, **kw)
 
     monkeypatch.setattr(fig, "savefig", flaky)
     with pytest.raises(RuntimeError):

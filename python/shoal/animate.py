@@ -12,15 +12,14 @@ run has fewer. Obstacles move if the run object has ``obstacle_positions`` (F, K
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from shoal.atomic import atomic_path
 from shoal.errors import ScenarioError
 
 HELP = "write an animation of a run folder (MP4, or GIF)"
@@ -38,8 +37,6 @@ FORMATS = ("mp4", "gif")
 _OBSTACLE_FACE = "0.72"
 _OBSTACLE_EDGE = "0.35"
 _TARGET_COLOUR = "#f2b600"
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 
 
 def mp4_available() -> bool:
@@ -207,10 +204,7 @@ class RunAnimation:
                                                                      "-movflags", "+faststart"])
         else:
             writer = PillowWriter(fps=fps)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".partial.{fmt}", dir=path.parent)
-        os.close(fd)
-        try:
+        with atomic_path(path) as tmp:
             animation = FuncAnimation(self.fig, self.update, frames=self.frame_count, blit=False, repeat=False,
                                       cache_frame_data=False)
             # Each frame is drawn by the writer's savefig; FuncAnimation's own draw_idle after each update
@@ -222,12 +216,6 @@ class RunAnimation:
                     animation.save(tmp, writer=writer, dpi=self.fig.dpi, progress_callback=progress)
             finally:
                 del canvas.draw_idle
-            os.chmod(tmp, 0o666 & ~_UMASK)
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-            raise
         return path
 
 

@@ -147,7 +147,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    from shoal.io import atomic_directory, atomic_write_text, save_run
+    from shoal.atomic import atomic_directory, write_text
+    from shoal.io import save_run
     from shoal.plot import save_figure, side_by_side_figure
 
     if args.threads is not None and args.threads < 1:
@@ -157,7 +158,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         frame, runs = compare(loaded, methods, threads=args.threads)
     destination = Path(args.out) / ("methods-" + "-".join(s.name for s in loaded))
     with atomic_directory(destination) as folder:
-        atomic_write_text(folder / "table.csv", frame.to_csv(index=False))
+        write_text(folder / "table.csv", frame.to_csv(index=False))
         for scenario in loaded:
             done = [(m, runs[(scenario.name, m)]) for m in methods if (scenario.name, m) in runs]
             if not args.no_figures and done:

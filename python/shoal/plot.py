@@ -34,8 +34,8 @@ marks are ``"arrivals"``.
 
 from __future__ import annotations
 
+import contextlib
 import os
-import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -45,6 +45,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
+
+from shoal.atomic import atomic_path
 
 __all__ = [
     "tracks_figure",
@@ -66,10 +68,6 @@ _OBSTACLE_EDGE = "0.35"
 _TARGET_COLOUR = "#f2b600"
 _NOTE_HEIGHT_IN = 0.24  # space reserved at the bottom for the note
 
-# Read the process umask once (os.umask is the only way to query it and is
-# not thread-safe, so do it at import rather than on every save).
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 
 
 # --------------------------------------------------------------------------
@@ -473,34 +471,19 @@ def save_figure(
     if not fmts:
         return []
 
-    directory = base.parent
+    if not base.parent.is_dir():
+        raise FileNotFoundError(f"no such folder: {base.parent}")
     finals = [base.with_name(f"{base.name}.{fmt}") for fmt in fmts]
-    temps: list[str] = []
-    try:
-        for fmt in fmts:
-            fd, tmp = tempfile.mkstemp(
-                dir=directory, prefix=f".{base.name}.", suffix=f".tmp.{fmt}"
-            )
-            temps.append(tmp)
-            with os.fdopen(fd, "wb") as fh:
-                kwargs: dict = {"format": fmt}
-                if fmt in ("png", "jpg", "jpeg", "tif", "tiff", "webp", "raw", "rgba"):
-                    kwargs["dpi"] = PNG_DPI
-                if fmt == "svg":  # reproducible output: no timestamps
-                    kwargs["metadata"] = {"Date": None}
-                elif fmt == "pdf":
-                    kwargs["metadata"] = {"CreationDate": None}
-                fig.savefig(fh, **kwargs)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.chmod(tmp, 0o666 & ~_UMASK)
-        for tmp, final in zip(temps, finals):
-            os.replace(tmp, final)
-    except BaseException:
-        for tmp in temps:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-        raise
+    # Every format is rendered before any is renamed into place: all of them or none.
+    with contextlib.ExitStack() as stack:
+        for fmt, final in zip(fmts, finals):
+            tmp = stack.enter_context(atomic_path(final))
+            kwargs: dict = {"format": fmt}
+            if fmt in ("png", "jpg", "jpeg", "tif", "tiff", "webp", "raw", "rgba"):
+                kwargs["dpi"] = PNG_DPI
+            if fmt == "svg":  # reproducible output: no timestamps
+                kwargs["metadata"] = {"Date": None}
+            elif fmt == "pdf":
+                kwargs["metadata"] = {"CreationDate": None}
+            fig.savefig(tmp, **kwargs)
     return finals

@@ -665,33 +665,16 @@ def results_dir(out: Path) -> Path:
 
 def write_row(out: Path, row: dict[str, Any], schema: pa.Schema) -> Path:
     """Writes one run's row as ``results/<run_id>.parquet``, atomically (temp name, fsync, rename)."""
-    import tempfile
-
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    directory = results_dir(out)
+    from shoal.atomic import atomic_path
+
     table = pa.Table.from_pylist([row], schema=schema)
-    path = directory / f"{row['run_id']}.parquet"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            pq.write_table(table, f, compression="zstd")
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    path = results_dir(out) / f"{row['run_id']}.parquet"
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp, compression="zstd")
     return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def read_table(out: str | Path, sweep: Sweep) -> pd.DataFrame:
@@ -802,7 +785,7 @@ def default_workers() -> int:
 
 def _connect(scheduler: str | None, workers: int | None, console: Console | None):
     """A Dask client: to the scheduler at ``scheduler``, or to a local cluster started here."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         try:
@@ -869,14 +852,14 @@ def execute(
         raise ScenarioError("command line", "--workers", workers, "must be ≥ 1")
     if workers is not None and scheduler is not None:
         raise ScenarioError("command line", "--workers", workers, "applies to the local cluster only, not with --scheduler")
-    from shoal.io import atomic_write_text
+    from shoal.atomic import write_text
 
     out = Path(out)
     results_dir(out).mkdir(parents=True, exist_ok=True)
     with _locked(out):
         _clean_partials(out)
-        atomic_write_text(out / "base.toml", sweep.base_toml)
-        atomic_write_text(out / "sweep.toml", sweep.resolved_toml())
+        write_text(out / "base.toml", sweep.base_toml)
+        write_text(out / "sweep.toml", sweep.resolved_toml())
         runs = sweep.runs()
         existing = read_table(out, sweep)
         status = dict(zip(existing["run_id"], existing["status"]))

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from shoal.io import atomic_write_text
+from shoal.atomic import write_text
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -301,7 +301,7 @@ def write_report(sweep: Sweep, table: pd.DataFrame, out: Path, figures: bool = T
     as PNG and SVG into ``out``, each atomically. Returns the paths written."""
     written = []
     for name, frame in (("summary.csv", summarize(sweep, table)), ("combinations.csv", combinations(sweep, table))):
-        atomic_write_text(out / name, frame.to_csv(index=False))
+        write_text(out / name, frame.to_csv(index=False))
         written.append(out / name)
     if figures and len(table):
         from shoal.plot import save_figure

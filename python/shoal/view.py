@@ -39,18 +39,17 @@ from __future__ import annotations
 
 import argparse
 import base64
-import contextlib
 import html
 import json
 import math
 import os
-import tempfile
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from shoal.atomic import write_bytes
 from shoal.errors import ScenarioError
 
 HELP = "write a self-contained HTML replay of a run folder (opens in any browser, no network)"
@@ -439,31 +438,11 @@ def page_html(data: dict[str, Any]) -> str:
     return page
 
 
-def write_bytes_atomically(path: Path, content: bytes) -> Path:
-    """Writes ``content`` to a temporary file beside ``path`` and renames it into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(content)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    return path
-
-
-_UMASK = os.umask(0)
-os.umask(_UMASK)
 
 
 def write_replay(run: Any, path: str | os.PathLike, **options: Any) -> Path:
     """Writes the replay page of ``run`` to ``path`` (atomically) and returns the path."""
-    return write_bytes_atomically(Path(path), replay_html(run, **options).encode("utf-8"))
+    return write_bytes(Path(path), replay_html(run, **options).encode("utf-8"))
 
 
 class Replay:
@@ -476,7 +455,7 @@ class Replay:
         self.name = str(getattr(run, "name", "run"))
 
     def save(self, path: str | os.PathLike) -> Path:
-        return write_bytes_atomically(Path(path), self.html.encode("utf-8"))
+        return write_bytes(Path(path), self.html.encode("utf-8"))
 
     def _repr_html_(self) -> str:
         return (f'<iframe title="Shoal replay: {html.escape(self.name)}" srcdoc="{html.escape(self.html, quote=True)}" '
@@ -520,7 +499,7 @@ def run(args: argparse.Namespace, console) -> int:
     recorded = open_run(args.run)
     data = replay_data(recorded, max_frames=args.max_frames, max_agents=args.max_agents)
     page = page_html(data)
-    write_bytes_atomically(out, page.encode("utf-8"))
+    write_bytes(out, page.encode("utf-8"))
     console.print(f"[green]wrote[/green] {out} ({len(page) / 1e6:.1f} MB)")
     if data["decimation"]["note"]:
         console.print(data["decimation"]["note"])
