@@ -2,7 +2,9 @@
 
 For each N it runs the `swarm` family (the paper's full control law, ~10 neighbours per agent, 200
 obstacles by default) in a child process, so that each N's peak memory is its own, and prints
-agent-steps per second, time per step, neighbours per agent and peak RSS. In the same run it times
+agent-steps per second, time per step, neighbours per agent and peak RSS. Each timed run starts from
+the initial state and lasts 2 s of simulated time (the best of several runs is kept), so the engine and
+the baselines are timed on the same swarm; the engine's time includes its per-step metrics. In the same run it times
 two NumPy implementations of the same law as a researcher would write them: dense O(N²) pairs
 (:func:`shoal.reference.control`) up to N = 10^4, and SciPy cKDTree pairs; and the latency of
 :class:`shoal.Controller` for 10 AUVs called from Python. It saves a log-log plot of the cost per
@@ -43,8 +45,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def engine_steps(n: int) -> int:
-    """Steps per measurement: enough for ~5·10^6 agent-steps, at least 10."""
-    return int(min(2000, max(10, 5_000_000 // n)))
+    """Steps of one timed run from the initial state: 2 s of simulated time (10 steps from 10^6 agents),
+    short enough that the swarm is still the one the baselines are timed on."""
+    return 100 if n < 1_000_000 else 10
+
+
+def engine_repeats(n: int) -> int:
+    """Timed runs per N (the best is kept): about 2·10^6 agent-steps in all, 1 to 20 runs."""
+    return int(max(1, min(20, 2_000_000 // (n * engine_steps(n)))))
 
 
 def bench_scenario(n: int, obstacles: int, seed: int = 0):
@@ -65,14 +73,16 @@ def measure_engine(n: int, obstacles: int, threads: int | None) -> dict[str, Any
     from shoal import _core
 
     scenario, q, p = _world(n, obstacles)
-    steps = engine_steps(n)
-    sim = _core.Simulation(scenario.world_json(), q, p)
-    sim.advance(1, 1, threads)  # warm-up: allocations, thread pool
-    neighbours_start = sim.neighbour_pairs / n
-    start = time.perf_counter()
-    sim.advance(steps, steps, threads)
-    seconds = time.perf_counter() - start
-    neighbours_end = sim.neighbour_pairs / n
+    steps, world_json = engine_steps(n), scenario.world_json()
+    _core.Simulation(world_json, q, p).advance(1, 1, threads)  # warm-up: the thread pool, the allocator
+    seconds = math.inf
+    for _ in range(engine_repeats(n)):
+        sim = _core.Simulation(world_json, q, p)
+        neighbours_start = sim.neighbour_pairs / n
+        start = time.perf_counter()
+        sim.advance(steps, steps, threads)
+        seconds = min(seconds, time.perf_counter() - start)
+        neighbours_end = sim.neighbour_pairs / n
     return {
         "n": n,
         "steps": steps,
@@ -163,7 +173,8 @@ def kdtree_step(q: np.ndarray, p: np.ndarray, world: dict) -> tuple[np.ndarray, 
 
 
 def time_baseline(step, n: int, obstacles: int) -> float:
-    """Seconds per step of a NumPy baseline (best of a few steps)."""
+    """Seconds per step of a NumPy baseline: the best of up to 10 steps from the same initial state as
+    the engine's runs."""
     scenario, q, p = _world(n, obstacles)
     world = scenario.world()
     steps = max(1, min(10, 100_000 // n))
