@@ -316,3 +316,20 @@ def test_failure_inside_save_figure_leaves_no_temporary_files(monkeypatch, tmp_p
         run.save(out / "paper")
     assert list(out.iterdir()) == []
 
+
+
+def test_set_changes_scenario_values(tmp_path):
+    out = tmp_path / "out"
+    code = main(["run", "paper", "--set", "integrator.duration=4.0", "--set", "obstacles[0].radius=8.0",
+                 "--out", str(out), "--no-figures"])
+    assert code == 0
+    resolved = Scenario.load(out / "paper" / "scenario.toml")
+    assert resolved.integrator.duration == 4.0 and resolved.obstacles[0].radius == 8.0
+
+
+@pytest.mark.parametrize("item, key", [("nothing.here=1", "nothing.here"), ("integrator.dt=abc", "integrator.dt"),
+                                       ("integrator.dt=-1.0", "integrator.dt")])
+def test_bad_set_is_refused_and_writes_nothing(tmp_path, capsys, item, key):
+    assert main(["run", "paper", "--set", item, "--out", str(tmp_path / "out")]) == 2
+    assert key in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

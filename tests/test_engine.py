@@ -182,3 +182,26 @@ def test_metrics_match_the_recorded_trajectory():
     within = np.where(pair[:, iu[0], iu[1]] < r, pair[:, iu[0], iu[1]], np.inf)
     np.testing.assert_allclose(m["min_separation"], within.min(), rtol=1e-12)
     np.testing.assert_allclose(m["series_min_separation"], within.min(axis=1), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "term, rows",
+    [
+        # Shoal's model §5, parameter set R1: attraction f(ρ_g) and repulsion f_rep(ρ_k) for R = 5 m.
+        ({"type": "exponential_attraction", "lambda": 50.0, "alpha_g": 5.0, "beta": 0.5, "m": 2.0, "l_g": 150.0},
+         [(1.0, 0.011111), (10.0, 0.110864), (75.0, 0.735414), (150.0, 1.010884), (300.0, 1.010884)]),
+        ({"type": "exponential_repulsion", "lambda": 50.0, "alpha_o": 1.0, "gamma": 2.0, "n": 2.0},
+         [(5.0, 6.065307), (7.5, 4.869787), (10.0, 2.706706), (15.0, 0.333270), (20.0, 0.013419)]),
+    ],
+)
+def test_engine_terms_match_the_model_tables(term, rows):
+    """The engine's own forces at the tabulated distances (the reference is checked against the same table)."""
+    world = {"dim": 2, "dt": 0.02, "target": {"position": [0.0, 0.0], "safe_radius": 1.0},
+             "obstacles": [{"type": "disc", "centre": [0.0, 0.0], "radius": 5.0}], "terms": [term]}
+    if term["type"] == "exponential_attraction":
+        world["obstacles"] = []
+    controller = _core.Controller(json.dumps(world))
+    rho = np.array([distance for distance, _ in rows])
+    q = np.stack([rho * 0.6, rho * 0.8], axis=1)  # along (0.6, 0.8), off the axes
+    u = controller.control(q, np.zeros_like(q))
+    np.testing.assert_allclose(np.linalg.norm(u, axis=1), [f for _, f in rows], atol=1e-6)

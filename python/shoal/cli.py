@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import tomllib
 from pathlib import Path
 
 from rich.console import Console
@@ -45,16 +46,30 @@ def summary_table(runs) -> Table:
 
 
 def _load_for_run(source: str, args: argparse.Namespace) -> Scenario:
-    """A scenario to run; for the `swarm` family, built from --n, --obstacles and --seed."""
+    """A scenario to run; for the `swarm` family, built from --n, --obstacles and --seed; then --set."""
     family = (args.n, args.obstacles, args.seed)
     if source == "swarm":
         from shoal.swarm import DEFAULT_AGENTS, DEFAULT_OBSTACLES, swarm_scenario
 
         n, obstacles, seed = args.n or DEFAULT_AGENTS, args.obstacles, args.seed or 0
-        return swarm_scenario(n, DEFAULT_OBSTACLES if obstacles is None else obstacles, seed)
-    if any(v is not None for v in family):
+        scenario = swarm_scenario(n, DEFAULT_OBSTACLES if obstacles is None else obstacles, seed)
+    elif any(v is not None for v in family):
         raise ScenarioError(source, None, None, "--n, --obstacles and --seed apply to the swarm family only")
-    return Scenario.load(source)
+    else:
+        scenario = Scenario.load(source)
+    if not args.set:
+        return scenario
+    changes = {}
+    for item in args.set:
+        key, _, text = item.partition("=")
+        try:
+            changes[key] = tomllib.loads(f"value = {text}")["value"]
+        except tomllib.TOMLDecodeError:
+            raise ScenarioError(source, key, text, "--set takes KEY=VALUE with a TOML value, e.g. integrator.dt=0.01")
+    try:
+        return scenario.with_changes(**changes)
+    except KeyError as e:
+        raise ScenarioError(source, e.args[0], changes[e.args[0]], "no such key in the scenario") from None
 
 
 def cmd_run(args: argparse.Namespace, console: Console) -> int:
@@ -135,6 +150,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("--n", type=int, default=None, help="swarm family: number of AUVs (default 100)")
     run.add_argument("--obstacles", type=int, default=None, help="swarm family: number of obstacles (default 20)")
     run.add_argument("--seed", type=int, default=None, help="swarm family: seed of the random layout (default 0)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="change a scenario value, e.g. --set integrator.duration=60 --set 'obstacles[0].radius=8'")
     run.add_argument(
         "--fields", nargs="+", choices=["positions", "velocities", "controls"],
         default=["positions", "velocities", "controls"], help="what the trajectory records (default: all)",
