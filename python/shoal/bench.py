@@ -93,8 +93,17 @@ def measure_engine(n: int, obstacles: int, threads: int | None) -> dict[str, Any
         "ns_per_agent_step": 1e9 * seconds / (n * steps),
         "neighbours_per_agent": (neighbours_start + neighbours_end) / 2,
         "neighbours_per_agent_start_end": [neighbours_start, neighbours_end],
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "peak_rss_mb": peak_rss_mb(),
     }
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident memory (MB). VmHWM belongs to the process's own address space;
+    ru_maxrss would also count what the parent held when it forked this process."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1024.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def measure_engine_in_child(n: int, obstacles: int, threads: int | None) -> dict[str, Any]:
