@@ -14,6 +14,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 
+#: Names of the temporary files and folders this module makes (left behind only by a killed process).
+PARTIAL_GLOB = ".*.partial*"
+
 # The process umask, read once: os.umask is the only way to query it and it is not thread-safe.
 _UMASK = os.umask(0)
 os.umask(_UMASK)

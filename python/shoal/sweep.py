@@ -754,7 +754,9 @@ def _locked(out: Path) -> Iterator[None]:
 
 def _clean_partials(out: Path) -> None:
     """Removes temporary files that an interrupted sweep left (we hold the folder's lock)."""
-    for p in results_dir(out).glob(".*.partial"):
+    from shoal.atomic import PARTIAL_GLOB
+
+    for p in results_dir(out).glob(PARTIAL_GLOB):
         with contextlib.suppress(FileNotFoundError):
             p.unlink()
 
