@@ -493,7 +493,8 @@ def wait_for(condition, timeout: float, what: str, proc: subprocess.Popen | None
 
 def n_results(out: Path) -> int:
     directory = results_dir(out)
-    return len([p for p in directory.glob("*.parquet")]) if directory.is_dir() else 0
+    # Finished results only: a write in progress is a hidden temporary file.
+    return len([p for p in directory.glob("*.parquet") if not p.name.startswith(".")]) if directory.is_dir() else 0
 
 
 SLOW = """
