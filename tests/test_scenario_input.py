@@ -111,6 +111,49 @@ BAD = [
     # the control law
     Bad("unknown-term-type", "controller.terms[1].type", "magnetic",
         edit=lambda d: d["controller"]["terms"][1].update(type="magnetic")),
+    # obstacle shapes and motion
+    Bad("box-min-not-below-max", "obstacles[0].max", [85.0, 95.0],
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "box", "min": [75.0, 95.0], "max": [85.0, 95.0]})),
+    Bad("polygon-two-vertices", "obstacles[0].vertices", [[75.0, 95.0], [85.0, 95.0]],
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "polygon", "vertices": [[75.0, 95.0], [85.0, 95.0]]})),
+    Bad("polygon-self-intersecting", "obstacles[0].vertices", [[70.0, 90.0], [90.0, 110.0], [90.0, 90.0], [70.0, 110.0]],
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "polygon", "vertices": [
+            [70.0, 90.0], [90.0, 110.0], [90.0, 90.0], [70.0, 110.0]]})),
+    Bad("polygon-zero-scale", "obstacles[0].scale", 0.0,
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "polygon", "scale": 0.0, "vertices": [
+            [70.0, 90.0], [90.0, 90.0], [80.0, 110.0]]})),
+    Bad("wall-negative-thickness", "obstacles[0].thickness", -1.0,
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "wall", "points": [[70.0, 90.0], [90.0, 90.0]],
+                                                      "thickness": -1.0})),
+    Bad("seabed-in-2d", "obstacles[0].type", "seabed",
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "seabed", "depth": 40.0})),
+    Bad("unknown-obstacle-type", "obstacles[0].type", "blob", edit=lambda d: d["obstacles"][0].update(type="blob")),
+    Bad("unknown-obstacle-key", "obstacles[0].colour", "red", edit=lambda d: d["obstacles"][0].update(colour="red")),
+    Bad("waypoints-not-increasing", "obstacles[0].waypoints[1]", [0.0, 85.0, 100.0],
+        edit=lambda d: d["obstacles"][0].update(waypoints=[[0.0, 80.0, 100.0], [0.0, 85.0, 100.0]])),
+    Bad("waypoint-missing-time", "obstacles[0].waypoints[0]", [80.0, 100.0],
+        edit=lambda d: d["obstacles"][0].update(waypoints=[[80.0, 100.0]])),
+    Bad("velocity-three-coordinates", "obstacles[0].velocity", [1.0, 0.0, 0.0],
+        edit=lambda d: d["obstacles"][0].update(velocity=[1.0, 0.0, 0.0])),
+    Bad("velocity-and-waypoints", "obstacles[0].waypoints", [[0.0, 80.0, 100.0]],
+        edit=lambda d: d["obstacles"][0].update(velocity=[1.0, 0.0], waypoints=[[0.0, 80.0, 100.0]])),
+    Bad("grid-agent-inside-box", "agents.positions[2]", [24.0, 10.0],
+        edit=lambda d: d["obstacles"].__setitem__(0, {"type": "box", "min": [20.0, 5.0], "max": [30.0, 12.0]})),
+    Bad("moving-obstacle-over-a-start", "agents.positions[0]", [10.0, 10.0],
+        edit=lambda d: d["obstacles"][0].update(waypoints=[[0.0, 10.0, 12.0], [5.0, 80.0, 100.0]])),
+    # vehicles
+    Bad("negative-turn-rate", "vehicle.turn_rate_max", -0.3,
+        edit=lambda d: d.update(vehicle={"type": "surge_yaw", "v_max": 20.0, "a_max": 1.0, "turn_rate_max": -0.3})),
+    Bad("depth-rate-in-2d", "vehicle.depth_rate_max", 1.0,
+        edit=lambda d: d.update(vehicle={"type": "surge_yaw", "v_max": 20.0, "a_max": 1.0, "turn_rate_max": 0.3,
+                                         "depth_rate_max": 1.0})),
+    Bad("start-faster-than-the-vehicle", "agents.velocities[0]", [16.509, 9.138],
+        edit=lambda d: d.update(vehicle={"type": "surge_yaw", "v_max": 3.0, "a_max": 1.0, "turn_rate_max": 0.3})),
+    Bad("unknown-vehicle-type", "vehicle.type", "hovercraft", edit=lambda d: d.update(vehicle={"type": "hovercraft"})),
+    Bad("negative-acceleration-limit", "vehicle.a_max", -1.0,
+        edit=lambda d: d.update(vehicle={"type": "double_integrator", "a_max": -1.0})),
+    Bad("speed-limit-given-twice", "vehicle.v_max", 5.0,
+        edit=lambda d: (d["integrator"].update(v_max=5.0), d.update(vehicle={"type": "double_integrator", "v_max": 5.0}))),
     # a name that cannot be a run folder (it would replace --out itself, or write outside it)
     Bad("empty-name", "name", "", edit=lambda d: d.update(name="")),
     Bad("name-with-slash", "name", "../escaped", edit=lambda d: d.update(name="../escaped")),
@@ -159,7 +202,7 @@ def test_error_key_points_into_the_file(bad):
     """The blamed key exists in the file as written (except a grid agent's position, which the grid gives)."""
     case, path = bad
     data = tomllib.loads(path.read_text(encoding="utf-8"))
-    if case.id == "grid-agent-inside-obstacle":
+    if case.id in ("grid-agent-inside-obstacle", "grid-agent-inside-box", "moving-obstacle-over-a-start"):
         assert "positions" not in data["agents"]  # named by index, as if listed
         return
     assert same(get_key(data, case.key), case.value)

@@ -6,7 +6,8 @@ view (x-z) side by side. Built with :mod:`matplotlib.animation`; MP4 (H.264) is 
 that the imageio-ffmpeg package ships inside its wheel, GIF by Pillow.
 
 Animation frames are evenly spaced recorded frames: ``frames`` of them, or every recorded frame if the
-run has fewer. Obstacles move if the run object has ``obstacle_positions`` (F, K, D) in m.
+run has fewer. Obstacles of every shape are drawn to scale as each view sees them (the seabed and surface
+as bands in the depth view); they move if the run object has ``obstacle_positions`` (F, K, D) in m.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ FORMATS = ("mp4", "gif")
 
 _OBSTACLE_FACE = "0.72"
 _OBSTACLE_EDGE = "0.35"
+_SEABED_FACE = "#d9c7a0"
+_SURFACE_FACE = "#dbe9f5"
 _TARGET_COLOUR = "#f2b600"
 
 
@@ -70,8 +73,10 @@ class RunAnimation:
         from matplotlib.collections import LineCollection
         from matplotlib.colors import to_rgba
         from matplotlib.figure import Figure
-        from matplotlib.patches import Circle
+        from matplotlib.patches import Circle, Polygon, Rectangle
 
+        from shoal.plot import obstacle_outline
+        from shoal.reference import obstacle_anchor
         from shoal.view import agent_colours, check_run, evenly, extent, obstacle_tracks, obstacles_of, target_of
 
         if frames < 1:
@@ -106,13 +111,29 @@ class RunAnimation:
         self.fig, self.axes, self.views = fig, list(axes), views
         self.scatters, self.trails, self.circles = [], [], []
         labels = "xyz"
+        # Where each obstacle is written relative to its track (its anchor), to move its outline rigidly.
+        anchors = np.array([obstacle_anchor(o, d) for o in self.obstacles]).reshape(-1, d)
+        self.shifts = None if self.track is None else self.track - anchors[None]
         for ax, (a, b, title) in zip(axes, views):
             for k, o in enumerate(self.obstacles):
-                centre = o["centre"] if self.track is None else self.track[self.indices[0], k]
-                patch = Circle((centre[a], centre[b]), float(o["radius"]), facecolor=_OBSTACLE_FACE,
-                               edgecolor=_OBSTACLE_EDGE, linewidth=0.8, zorder=1, gid=f"obstacle:{k}")
-                ax.add_patch(patch)
-                self.circles.append((patch, k, a, b))
+                for part, data in obstacle_outline(o, a, b):
+                    style = dict(facecolor=_OBSTACLE_FACE, edgecolor=_OBSTACLE_EDGE, linewidth=0.8, zorder=1,
+                                 gid=f"obstacle:{k}")
+                    if part == "circle":
+                        base = np.array(data[:2])
+                        patch = Circle(tuple(base), data[2], **style)
+                    elif part == "polygon":
+                        base = np.asarray(data, dtype=float)
+                        patch = Polygon(base, closed=True, **style)
+                    else:  # the seabed or surface seen from the side: a band across the view
+                        z, up = data
+                        lo, hi = (z - 1e5, z) if up > 0 else (z, z + 1e5)
+                        ax.add_patch(Rectangle((0.0, lo), 1.0, hi - lo, transform=ax.get_yaxis_transform(),
+                                               **{**style, "zorder": 0.5, "facecolor": _SEABED_FACE if up > 0
+                                                  else _SURFACE_FACE}))
+                        continue
+                    ax.add_patch(patch)
+                    self.circles.append((patch, base, part == "polygon", k, a, b))
             if target:
                 g = target["position"]
                 if target.get("safe_radius"):
@@ -162,9 +183,13 @@ class RunAnimation:
         pos = self.q[f]
         for scatter, a, b in self.scatters:
             scatter.set_offsets(pos[:, [a, b]])
-        for patch, j, a, b in self.circles:
-            if self.track is not None:
-                patch.set_center((self.track[f, j, a], self.track[f, j, b]))
+        for patch, base, polygon, j, a, b in self.circles:
+            if self.shifts is not None:
+                shift = np.array([self.shifts[f, j, a], self.shifts[f, j, b]])
+                if polygon:
+                    patch.set_xy(base + shift)
+                else:
+                    patch.set_center(tuple(base + shift))
         lo = int(np.searchsorted(self.t, t - self.trail, side="left"))
         frames = np.unique(np.round(np.linspace(lo, f, min(TRAIL_POINTS, f - lo + 1))).astype(np.int64))
         for lines, a, b in self.trails:

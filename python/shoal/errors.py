@@ -26,11 +26,13 @@ class ScenarioError(ValueError):
         elif first["type"] == "value_error":
             reason = str(first["ctx"]["error"])  # without pydantic's "Value error, " prefix
         elif first["type"] in ("union_tag_invalid", "union_tag_not_found"):
-            # a term whose ``type`` is unknown or missing: name the ``type`` key, not the whole entry
+            # a term or obstacle whose ``type`` is unknown or missing: name the ``type`` key, not the whole entry
             key = f"{key}.{first['ctx']['discriminator'].strip(chr(39))}"
             value = first["ctx"].get("tag")
-            known = ", ".join(sorted(_term_types()))
-            reason = f"unknown term type; known: {known}" if value is not None else f"missing; one of: {known}"
+            what, types = {"obstacles": ("obstacle", _obstacle_types()), "vehicle": ("vehicle", _vehicle_types())}.get(
+                first["loc"][0], ("term", _term_types()))
+            known = ", ".join(sorted(types))
+            reason = f"unknown {what} type; known: {known}" if value is not None else f"missing; one of: {known}"
         return cls(source, key or None, value, reason)
 
 
@@ -39,7 +41,9 @@ def _dotted(loc: tuple[Any, ...]) -> str:
     for k, part in enumerate(loc):
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in _term_types() and k > 0 and isinstance(loc[k - 1], int):
+        elif part in _term_types() | _obstacle_types() and k > 0 and isinstance(loc[k - 1], int):
+            continue  # pydantic names the union member it tried; the file has no such key
+        elif part in _vehicle_types() and loc[:k] == ("vehicle",):
             continue  # pydantic names the union member it tried; the file has no such key
         else:
             out += f".{part}" if out else str(part)
@@ -50,3 +54,15 @@ def _term_types() -> set[str]:
     from shoal.terms import TERM_TYPES
 
     return TERM_TYPES
+
+
+def _obstacle_types() -> set[str]:
+    from shoal.obstacles import OBSTACLE_TYPES
+
+    return OBSTACLE_TYPES
+
+
+def _vehicle_types() -> set[str]:
+    from shoal.vehicles import VEHICLE_TYPES
+
+    return VEHICLE_TYPES

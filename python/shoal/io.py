@@ -3,8 +3,10 @@
 A run folder holds ``trajectory.parquet`` (one row per recorded frame and agent: ``step``, ``t`` s,
 ``agent``, ``x``, ``y`` [, ``z``] m, ``vx``, ``vy`` [, ``vz``] m/s, ``ux``, ``uy`` [, ``uz``] m/s²),
 ``series.parquet`` (one row per frame: swarm-wide measures), ``metrics.json``, ``scenario.toml`` (fully
-resolved) and the figures ``tracks`` and ``xy`` as PNG and SVG. The folder is built under a temporary
-name beside its destination and renamed into place only when complete.
+resolved) and the figures ``tracks`` and ``xy`` as PNG and SVG; with moving obstacles also
+``obstacles.parquet`` (one row per recorded frame and obstacle: ``step``, ``t`` s, ``obstacle``, ``x``,
+``y`` [, ``z``] m, the obstacle's anchor). The folder is built under a temporary name beside its
+destination and renamed into place only when complete.
 """
 
 from __future__ import annotations
@@ -49,6 +51,19 @@ def frames_table(step: np.ndarray, t: np.ndarray, arrays: dict[str, np.ndarray],
     return pa.table(columns)
 
 
+def obstacles_table(step: np.ndarray, t: np.ndarray, anchors: np.ndarray) -> pa.Table:
+    """Obstacle anchors (F, M, D) in m as a long table, one row per (frame, obstacle)."""
+    f, m, d = anchors.shape
+    columns: dict[str, Any] = {
+        "step": np.repeat(np.asarray(step, dtype=np.int64), m),
+        "t": np.repeat(np.asarray(t, dtype=float), m),
+        "obstacle": np.tile(np.arange(m, dtype=np.int32), f),
+    }
+    for k in range(d):
+        columns[AXES[k]] = anchors[:, :, k].reshape(-1)
+    return pa.table(columns)
+
+
 def _recorded(run: Run) -> dict[str, np.ndarray]:
     return {name: getattr(run, name) for name in FIELDS if getattr(run, name) is not None}
 
@@ -78,6 +93,9 @@ def save_run(run: Run, destination: Path, figures: bool = True) -> Path:
     """Writes the run folder of an in-memory run at ``destination`` (replacing any previous one, atomically)."""
     with atomic_directory(destination) as folder:
         pq.write_table(trajectory_table(run), folder / "trajectory.parquet", compression="zstd")
+        if run.obstacle_positions is not None:
+            table = obstacles_table(run.step, run.t, run.obstacle_positions)
+            pq.write_table(table, folder / "obstacles.parquet", compression="zstd")
         _write_summary(folder, run, figures)
     return destination
 
@@ -113,7 +131,7 @@ def stream_run(
     keys = {"positions": "q", "velocities": "p", "controls": "u"}
     with atomic_directory(destination) as folder:
         sim = _core.Simulation(scenario.world_json(), q, p)
-        writer = None
+        writer = obstacle_writer = None
         try:
             remaining = scenario.integrator.steps
             while remaining > 0:
@@ -125,9 +143,15 @@ def stream_run(
                     if writer is None:
                         writer = pq.ParquetWriter(folder / "trajectory.parquet", table.schema, compression="zstd")
                     writer.write_table(table)
+                if len(frames["t"]) and "obstacles" in frames:
+                    table = obstacles_table(frames["step"], frames["t"], frames["obstacles"])
+                    if obstacle_writer is None:
+                        obstacle_writer = pq.ParquetWriter(folder / "obstacles.parquet", table.schema, compression="zstd")
+                    obstacle_writer.write_table(table)
         finally:
-            if writer is not None:
-                writer.close()
+            for w in (writer, obstacle_writer):
+                if w is not None:
+                    w.close()
         raw = sim.metrics()
         run = read_trajectory(folder, scenario, max_agents=max_plotted_agents)
         run.series, run.metrics = split_metrics(raw)[1], summarize(scenario, raw)
@@ -167,7 +191,18 @@ def read_trajectory(folder: Path, scenario: Scenario, max_agents: int | None = N
         metrics={},
         step=columns["step"].reshape(f, m)[:, 0].astype(np.uint64),
         agents=None if m == n else ids,
+        obstacle_positions=read_obstacle_positions(folder, len(scenario.obstacles), d),
     )
+
+
+def read_obstacle_positions(folder: Path, m: int, d: int) -> np.ndarray | None:
+    """The obstacle anchors (F, M, D) in m of a run folder's ``obstacles.parquet``, None without one."""
+    path = folder / "obstacles.parquet"
+    if not path.exists():
+        return None
+    table = pq.read_table(path)
+    f = table.num_rows // max(m, 1)
+    return np.stack([table[AXES[k]].to_numpy().reshape(f, m) for k in range(d)], axis=-1)
 
 
 def load_run(folder: str | Path, max_agents: int | None = None) -> Run:

@@ -10,11 +10,18 @@ The *run* argument is duck-typed.  It needs:
 ``t``
     (T,) sample times in seconds.
 ``positions``
-    (T, N, D) positions in metres, D = 2 or 3 (only x and y are drawn).
+    (T, N, D) positions in metres, D = 2 or 3. A 3-D run's tracks figure has a top view (x-y) and a
+    depth view (x-z, z up: the surface is z = 0, depths are negative), and its x(t), y(t) figure a
+    third panel, z(t).
 ``name``
     scenario name, used in titles.
 ``obstacles``
-    list of ``{"type": "disc", "centre": [x, y], "radius": R}``.
+    list of obstacle dicts as in a scenario (``{"type": "disc", "centre": [x, y], "radius": R}``,
+    ``box``, ``polygon``, ``wall``, ``pillar``, ``seabed``, ``surface``; see :mod:`shoal.obstacles`),
+    drawn to scale as each view sees them.
+``obstacle_positions`` (optional)
+    (T, M, D) anchors of the obstacles at each sample, for moving obstacles: they are drawn where they
+    start (solid) and where they end (faint), with the path of their anchor.
 ``target``
     ``{"position": [x, y], "safe_radius": R_safe}``.
 ``metrics``
@@ -27,9 +34,11 @@ The *run* argument is duck-typed.  It needs:
 Artists are tagged with ``gid`` values so that callers (and the tests) can
 find them: track lines are ``"track:<i>"`` (and are the only
 :class:`~matplotlib.lines.Line2D` objects in a tracks panel), obstacles are
-``"obstacle:<k>"``, the safe area is ``"safe-area"``, the target marker is
-``"target"``, start/end marks are ``"starts"``/``"ends"`` and arrival-time
-marks are ``"arrivals"``.
+``"obstacle:<k>"`` (a moving obstacle's end position ``"obstacle-end:<k>"``
+and its path, a line collection, ``"obstacle-path:<k>"``), the seabed and
+surface seen from the side ``"seabed:<k>"``/``"surface:<k>"``, the safe
+area is ``"safe-area"``, the target marker is ``"target"``, start/end
+marks are ``"starts"``/``"ends"`` and arrival-time marks are ``"arrivals"``.
 """
 
 from __future__ import annotations
@@ -42,13 +51,15 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Polygon, Rectangle
 
 from shoal.atomic import atomic_path
 
 __all__ = [
+    "obstacle_outline",
     "tracks_figure",
     "xy_figure",
     "side_by_side_figure",
@@ -67,6 +78,11 @@ _OBSTACLE_FACE = "0.72"
 _OBSTACLE_EDGE = "0.35"
 _TARGET_COLOUR = "#f2b600"
 _NOTE_HEIGHT_IN = 0.24  # space reserved at the bottom for the note
+_SEABED_FACE = "#d9c7a0"
+_SURFACE_FACE = "#dbe9f5"
+#: Unbounded shapes (a pillar without a z range) are drawn out to this coordinate (m).
+_FAR = 1e5
+_AXES = "xyz"
 
 
 
@@ -89,6 +105,12 @@ def _xy(run: Any) -> np.ndarray:
             f"run.positions must have shape (T, N, D) with D >= 2, got {pos.shape}"
         )
     return pos[:, :, :2]
+
+
+def _xy3(run: Any) -> np.ndarray:
+    """Return positions as a float (T, N, D) array."""
+    _xy(run)
+    return np.asarray(run.positions, dtype=float)
 
 
 def _times(run: Any, n_samples: int) -> np.ndarray:
@@ -140,41 +162,155 @@ def _first_last_finite(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first, last
 
 
-def _obstacle_discs(run: Any) -> list[tuple[float, float, float]]:
-    discs = []
-    for obs in getattr(run, "obstacles", None) or []:
-        centre = obs.get("centre", obs.get("center"))
-        radius = obs.get("radius")
-        if centre is None or radius is None:
+def _arc(centre: np.ndarray, radius: float, start: float, end: float, count: int = 12) -> np.ndarray:
+    angles = np.linspace(start, end, count)
+    return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def _wall_outline(points: np.ndarray, half: float) -> np.ndarray:
+    """The outline (K, 2) of a segment chain thickened by ``half`` on each side, with round ends and joins."""
+    e = np.diff(points, axis=0)
+    normal = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.linalg.norm(e, axis=1)[:, None]  # left of each segment
+    heading = np.arctan2(normal[:, 1], normal[:, 0])
+    out = []
+    for side in (1.0, -1.0):  # along the left side, round the far end, back along the right side
+        seq = range(len(e)) if side > 0 else range(len(e) - 1, -1, -1)
+        for k in seq:
+            a, b = (points[k], points[k + 1]) if side > 0 else (points[k + 1], points[k])
+            out += [a + side * half * normal[k], b + side * half * normal[k]]
+            nxt = k + 1 if side > 0 else k - 1
+            end = points[-1] if side > 0 else points[0]
+            if 0 <= nxt < len(e):  # a join: turn from this segment's offset to the next one's
+                start, stop = heading[k] + (0 if side > 0 else np.pi), heading[nxt] + (0 if side > 0 else np.pi)
+                stop = start + (stop - start + np.pi) % (2 * np.pi) - np.pi
+                out += list(_arc(b, half, start, stop, 6))
+            else:  # the far end: a half circle
+                start = heading[k] + (0 if side > 0 else np.pi)
+                out += list(_arc(end, half, start, start - np.pi, 12))
+    return np.array(out)
+
+
+def obstacle_outline(obstacle: dict, a: int = 0, b: int = 1) -> list[tuple[str, Any]]:
+    """How an obstacle (as written in a scenario) looks, to scale, in the view whose horizontal axis is
+    coordinate ``a`` and vertical axis coordinate ``b`` (0 = x, 1 = y, 2 = z; m).
+
+    Returns a list of ``("circle", (ca, cb, r))``, ``("polygon", vertices (K, 2))`` or ``("band", (z, up))``
+    (the seabed or surface seen from the side: the plane at height z, water on the side ``up`` = +1 above
+    or −1 below); empty where the view does not see it (the seabed or surface from above).
+    """
+    kind = obstacle.get("type", "disc")
+    if kind == "disc":
+        c = obstacle.get("centre", obstacle.get("center"))
+        if c is None or obstacle.get("radius") is None or len(c) <= max(a, b):
+            return []  # not a point of this view
+        return [("circle", (float(c[a]), float(c[b]), float(obstacle["radius"])))]
+    if kind in ("seabed", "surface"):
+        if b != 2:
+            return []
+        return [("band", (-float(obstacle.get("depth", 0.0)), 1.0 if kind == "seabed" else -1.0))]
+    if kind == "box":
+        lo, hi = obstacle["min"], obstacle["max"]
+        if len(lo) <= max(a, b):
+            return []
+        return [("polygon", np.array([[lo[a], lo[b]], [hi[a], lo[b]], [hi[a], hi[b]], [lo[a], hi[b]]], dtype=float))]
+    if kind == "polygon":
+        v = np.asarray(obstacle["vertices"], dtype=float)
+        return [("polygon", v[:, [a, b]])]
+    if kind == "wall":
+        pts = np.asarray(obstacle["points"], dtype=float)[:, [a, b]]
+        return [("polygon", _wall_outline(pts, 0.5 * float(obstacle["thickness"])))]
+    if kind == "pillar":
+        cx, cy = (float(v) for v in obstacle["centre"])
+        r = float(obstacle["radius"])
+        if b != 2:
+            return [("circle", ((cx, cy)[a], (cx, cy)[b], r))]
+        lo = obstacle.get("z_min")
+        hi = obstacle.get("z_max")
+        lo, hi = -_FAR if lo is None else float(lo), _FAR if hi is None else float(hi)
+        c = (cx, cy)[a]
+        return [("polygon", np.array([[c - r, lo], [c + r, lo], [c + r, hi], [c - r, hi]]))]
+    return []
+
+
+def _outline_box(outline: list[tuple[str, Any]]) -> tuple[float, float, float, float] | None:
+    """(min_a, max_a, min_b, max_b) of an outline's bounded parts (m), None if it has none."""
+    lo, hi = [np.inf, np.inf], [-np.inf, -np.inf]
+    for kind, data in outline:
+        if kind == "circle":
+            ca, cb, r = data
+            pts = np.array([[ca - r, cb - r], [ca + r, cb + r]])
+        elif kind == "polygon":
+            pts = data
+        else:
             continue
-        discs.append((float(centre[0]), float(centre[1]), float(radius)))
-    return discs
+        for k in range(2):
+            col = pts[:, k][np.abs(pts[:, k]) < _FAR]
+            if col.size:
+                lo[k], hi[k] = min(lo[k], col.min()), max(hi[k], col.max())
+    if not (np.isfinite(lo[0]) or np.isfinite(lo[1])):
+        return None
+    return (lo[0], hi[0], lo[1], hi[1])
 
 
-def _target(run: Any) -> tuple[np.ndarray | None, float | None]:
+def _obstacles(run: Any) -> list[dict]:
+    return [dict(o) for o in (getattr(run, "obstacles", None) or [])]
+
+
+def _obstacle_shifts(run: Any) -> np.ndarray | None:
+    """(T, M, D) displacement of each obstacle from where it is written, for moving obstacles; else None."""
+    track = getattr(run, "obstacle_positions", None)
+    if track is None:
+        return None
+    from shoal.reference import obstacle_anchor
+
+    track = np.asarray(track, dtype=float)
+    d = track.shape[2]
+    anchors = np.array([obstacle_anchor(o, d) for o in _obstacles(run)]).reshape(1, -1, d)
+    return track - anchors
+
+
+def _moved(outline: list[tuple[str, Any]], da: float, db: float) -> list[tuple[str, Any]]:
+    out = []
+    for kind, data in outline:
+        if kind == "circle":
+            out.append((kind, (data[0] + da, data[1] + db, data[2])))
+        elif kind == "polygon":
+            out.append((kind, data + np.array([da, db])))
+        else:
+            out.append((kind, data))
+    return out
+
+
+def _target(run: Any, a: int = 0, b: int = 1) -> tuple[np.ndarray | None, float | None]:
     target = getattr(run, "target", None)
     if not target:
         return None, None
     pos = target.get("position")
-    p = None if pos is None else np.asarray(pos, dtype=float)[:2]
+    p = None if pos is None or len(pos) <= max(a, b) else np.asarray(pos, dtype=float)[[a, b]]
     r = target.get("safe_radius")
     return p, (None if r is None else float(r))
 
 
-def _extent(run: Any) -> tuple[float, float, float, float]:
-    """Bounding box (xmin, xmax, ymin, ymax) of tracks, obstacles and target."""
-    xy = _xy(run).reshape(-1, 2)
+def _extent(run: Any, a: int = 0, b: int = 1) -> tuple[float, float, float, float]:
+    """Bounding box (min_a, max_a, min_b, max_b) of tracks, obstacles and target in the view (a, b)."""
+    pos = np.asarray(run.positions, dtype=float)
+    xy = pos[:, :, [a, b]].reshape(-1, 2)
     xy = xy[np.all(np.isfinite(xy), axis=1)]
-    xs = list(xy[:, 0]) if xy.size else []
-    ys = list(xy[:, 1]) if xy.size else []
     xmins, xmaxs, ymins, ymaxs = [], [], [], []
-    if xs:
-        xmins.append(min(xs)); xmaxs.append(max(xs))
-        ymins.append(min(ys)); ymaxs.append(max(ys))
-    for cx, cy, r in _obstacle_discs(run):
-        xmins.append(cx - r); xmaxs.append(cx + r)
-        ymins.append(cy - r); ymaxs.append(cy + r)
-    p, r = _target(run)
+    if xy.size:
+        xmins.append(xy[:, 0].min()); xmaxs.append(xy[:, 0].max())
+        ymins.append(xy[:, 1].min()); ymaxs.append(xy[:, 1].max())
+    shifts = _obstacle_shifts(run)
+    for k, obs in enumerate(_obstacles(run)):
+        outline = obstacle_outline(obs, a, b)
+        for f in ([0] if shifts is None else [0, -1]):
+            moved = outline if shifts is None else _moved(outline, shifts[f, k, a], shifts[f, k, b])
+            box = _outline_box(moved)
+            if box is not None:
+                xmins.append(box[0]); xmaxs.append(box[1]); ymins.append(box[2]); ymaxs.append(box[3])
+        for kind, (z, _up) in (o for o in outline if o[0] == "band"):
+            ymins.append(z); ymaxs.append(z)
+    p, r = _target(run, a, b)
     if p is not None:
         rr = r or 0.0
         xmins.append(p[0] - rr); xmaxs.append(p[0] + rr)
@@ -232,21 +368,68 @@ def _add_note(fig: Figure, text: str | None) -> None:
 # --------------------------------------------------------------------------
 
 
-def _draw_tracks(ax: Axes, run: Any, *, set_limits: bool = True) -> list:
-    """Draw one run's tracks on *ax*; return legend handles (may be empty)."""
-    xy = _xy(run)
+def _draw_outline(ax: Axes, outline: list[tuple[str, Any]], gid: str, label: str, **style: Any) -> None:
+    for kind, data in outline:
+        if kind == "circle":
+            ax.add_patch(Circle(data[:2], data[2], gid=gid, label=label, **style))
+        elif kind == "polygon":
+            ax.add_patch(Polygon(data, closed=True, gid=gid, label=label, **style))
+        label = "_nolegend_"
+
+
+def _draw_obstacles(ax: Axes, run: Any, a: int, b: int) -> None:
+    """Every obstacle to scale in the view (a, b); a moving one where it starts, faintly where it ends,
+    and the path of its anchor."""
+    shifts = _obstacle_shifts(run)
+    track = getattr(run, "obstacle_positions", None)
+    first = True
+    for k, obs in enumerate(_obstacles(run)):
+        outline = obstacle_outline(obs, a, b)
+        for kind, (z, up) in (o for o in outline if o[0] == "band"):
+            name = "seabed" if up > 0 else "surface"
+            lo, hi = (-_FAR, z) if up > 0 else (z, _FAR)
+            ax.add_patch(Rectangle(
+                (0.0, lo), 1.0, hi - lo, transform=ax.get_yaxis_transform(), zorder=0.5,
+                facecolor=_SEABED_FACE if up > 0 else _SURFACE_FACE, edgecolor=_OBSTACLE_EDGE,
+                linewidth=0.8, gid=f"{name}:{k}", label=name,
+            ))
+        style = dict(facecolor=_OBSTACLE_FACE, edgecolor=_OBSTACLE_EDGE, linewidth=0.8, zorder=1)
+        moving = shifts is not None and np.any(shifts[:, k] != 0.0)
+        start = outline if shifts is None else _moved(outline, shifts[0, k, a], shifts[0, k, b])
+        if not any(kind != "band" for kind, _ in start):
+            continue
+        _draw_outline(ax, start, f"obstacle:{k}", "obstacle" if first else "_nolegend_", **style)
+        first = False
+        if moving:
+            end = _moved(outline, shifts[-1, k, a], shifts[-1, k, b])
+            _draw_outline(ax, end, f"obstacle-end:{k}", "_nolegend_", **{**style, "alpha": 0.35, "linestyle": "--"})
+            metrics = getattr(run, "metrics", None) or {}
+            when = metrics.get("min_clearance_time_s")
+            if metrics.get("min_clearance_obstacle") == k and when is not None:
+                # where it was when an AUV came closest to it
+                f = int(np.argmin(np.abs(np.asarray(run.t, dtype=float) - when)))
+                there = _moved(outline, shifts[f, k, a], shifts[f, k, b])
+                _draw_outline(ax, there, f"obstacle-closest:{k}", "_nolegend_",
+                              **{**style, "facecolor": "none", "edgecolor": "#c0392b", "linestyle": ":"})
+            path = np.asarray(track, dtype=float)[:, k][:, [a, b]]
+            ax.add_collection(LineCollection(
+                [path], colors=_OBSTACLE_EDGE, linewidths=0.9, linestyles=(0, (3, 2)), zorder=1.5,
+                gid=f"obstacle-path:{k}",
+            ))
+
+
+def _draw_tracks(ax: Axes, run: Any, *, set_limits: bool = True, view: tuple[int, int] = (0, 1)) -> list:
+    """Draw one run's tracks on *ax* in the view of coordinates ``view`` (0 = x, 1 = y, 2 = z);
+    return legend handles (may be empty)."""
+    a, b = view
+    xy = _xy3(run)[:, :, [a, b]]
     _, n, _ = xy.shape
     colours = _colours(n)
     st = _style(n)
 
     # Obstacles (filled grey, to scale) and the safe area (dashed, to scale).
-    for k, (cx, cy, r) in enumerate(_obstacle_discs(run)):
-        ax.add_patch(Circle(
-            (cx, cy), r, facecolor=_OBSTACLE_FACE, edgecolor=_OBSTACLE_EDGE,
-            linewidth=0.8, zorder=1, gid=f"obstacle:{k}",
-            label="obstacle" if k == 0 else "_nolegend_",
-        ))
-    p_target, r_safe = _target(run)
+    _draw_obstacles(ax, run, a, b)
+    p_target, r_safe = _target(run, a, b)
     if p_target is not None and r_safe is not None and r_safe > 0:
         ax.add_patch(Circle(
             tuple(p_target), r_safe, fill=False, edgecolor="0.15",
@@ -291,15 +474,15 @@ def _draw_tracks(ax: Axes, run: Any, *, set_limits: bool = True) -> list:
             label="target",
         )
         handles.append(star)
-    handles += [p for p in ax.patches if p.get_label() in ("safe area", "obstacle")]
+    handles += [p for p in ax.patches if p.get_label() in ("safe area", "obstacle", "seabed", "surface")]
 
     ax.set_aspect("equal", adjustable="box")
     if set_limits:
-        xlim, ylim = _padded(_extent(run))
+        xlim, ylim = _padded(_extent(run, a, b))
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel(f"{_AXES[a]} (m)")
+    ax.set_ylabel(f"{_AXES[b]} (m)" + (", up (surface z = 0)" if b == 2 else ""))
     ax.tick_params(direction="in", top=True, right=True)
     ax.grid(True, color="0.9", linewidth=0.6, zorder=0)
     ax.set_axisbelow(True)
@@ -307,23 +490,39 @@ def _draw_tracks(ax: Axes, run: Any, *, set_limits: bool = True) -> list:
 
 
 def tracks_figure(run: Any, ax: Axes | None = None) -> Figure:
-    """Fig. 3: every AUV's x-y track with obstacles, target and safe area.
+    """Fig. 3: every AUV's x-y track with obstacles, target and safe area; for a 3-D run, a top view
+    (x-y) and beside it a depth view (x-z).
 
-    If *ax* is given the tracks are drawn into it (no note is added and its
+    If *ax* is given the top view is drawn into it (no note is added and its
     figure is returned); otherwise a new figure is made.
     """
     n = _xy(run).shape[1]
+    depth = _xy3(run).shape[2] == 3
     own = ax is None
-    if own:
+    if own and depth:  # the depth view under the top view, x shared, heights to scale
+        top, side = _padded(_extent(run, 0, 1)), _padded(_extent(run, 0, 2))
+        ratio = max(0.25, min(1.0, (side[1][1] - side[1][0]) / (top[1][1] - top[1][0])))
+        fig = _new_figure(6.4 if n <= MAX_LEGEND_AUVS else 5.4, 5.0 + 5.0 * ratio)
+        axes = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.0, ratio]})
+        ax = axes[0]
+    elif own:
         fig = _new_figure(6.4 if n <= MAX_LEGEND_AUVS else 5.4, 5.0)
-        ax = fig.add_subplot()
+        axes = [fig.add_subplot()]
+        ax = axes[0]
     else:
         fig = ax.figure
+        axes = [ax]
     handles = _draw_tracks(ax, run)
     name = str(getattr(run, "name", "") or "")
-    ax.set_title(f"{name} ({n} AUV{'s' if n != 1 else ''})" if name else f"{n} AUVs")
+    title = f"{name} ({n} AUV{'s' if n != 1 else ''})" if name else f"{n} AUVs"
+    ax.set_title(f"{title}: top view" if depth and own else title)
+    if depth and own:
+        _draw_tracks(axes[1], run, view=(0, 2))
+        axes[1].set_title("depth view (x–z)")
+        axes[1].set_xlim(*_padded(_extent(run, 0, 1))[0])  # the top view's x range, to line up
+        axes[1].set_ylim(*_padded(_extent(run, 0, 2))[1])
     if handles:
-        ax.legend(
+        axes[0].legend(
             handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0),
             borderaxespad=0.0, fontsize=8, frameon=False, handlelength=1.6,
             scatterpoints=1,
@@ -334,22 +533,37 @@ def tracks_figure(run: Any, ax: Axes | None = None) -> Figure:
 
 
 def xy_figure(run: Any) -> Figure:
-    """Fig. 4: x(t) and y(t) for every AUV, with arrival times marked."""
-    xy = _xy(run)
+    """Fig. 4: x(t) and y(t) for every AUV, with arrival times marked; for a 3-D run also z(t) (the
+    depth plot, z up), with the seabed and the surface."""
+    _xy(run)
+    xy = _xy3(run)
     t = _times(run, xy.shape[0])
-    n = xy.shape[1]
+    n, d = xy.shape[1], xy.shape[2]
     colours = _colours(n)
     st = _style(n)
-    fig = _new_figure(6.4 if n <= MAX_LEGEND_AUVS else 5.6, 5.0)
-    ax_x, ax_y = fig.subplots(2, 1, sharex=True)
+    fig = _new_figure(6.4 if n <= MAX_LEGEND_AUVS else 5.6, 5.0 if d == 2 else 6.6)
+    axes = fig.subplots(d, 1, sharex=True)
+    ax_x = axes[0]
+    ax_y = axes[-1]
 
     metrics = getattr(run, "metrics", None) or {}
     arrivals = list(metrics.get("arrival_time_s") or [])
     arrivals += [None] * (n - len(arrivals))
-    p_target, _ = _target(run)
+    target = getattr(run, "target", None) or {}
+    p_target = None if target.get("position") is None else np.asarray(target["position"], dtype=float)
 
-    for k, ax in enumerate((ax_x, ax_y)):
-        if p_target is not None:
+    for k, ax in enumerate(axes):
+        if k == 2:
+            for j, obs in enumerate(_obstacles(run)):
+                if obs.get("type") in ("seabed", "surface"):
+                    z = -float(obs.get("depth", 0.0))
+                    lo, hi = (-_FAR, z) if obs["type"] == "seabed" else (z, _FAR)
+                    ax.add_patch(Rectangle(
+                        (0.0, lo), 1.0, hi - lo, transform=ax.get_yaxis_transform(), zorder=0.5,
+                        facecolor=_SEABED_FACE if obs["type"] == "seabed" else _SURFACE_FACE,
+                        edgecolor=_OBSTACLE_EDGE, linewidth=0.8, gid=f"{obs['type']}:{j}",
+                    ))
+        if p_target is not None and k < len(p_target):
             ax.axhline(
                 p_target[k], color="0.3", lw=0.9, ls=(0, (4, 3)), zorder=2,
                 gid="target", label="target",
@@ -369,11 +583,19 @@ def xy_figure(run: Any) -> Figure:
             edgecolors="black", linewidths=0.5, zorder=5, gid="arrivals",
             label="arrival",
         )
-        ax.set_ylabel(f"{'xy'[k]} (m)")
+        ax.set_ylabel(f"{_AXES[k]} (m)" + (", up" if k == 2 else ""))
         ax.tick_params(direction="in", top=True, right=True)
         ax.grid(True, color="0.9", linewidth=0.6)
         ax.set_axisbelow(True)
         ax.margins(x=0.0)
+        if k == 2:  # the depths the AUVs swim at, and the seabed and surface if near
+            z = xy[:, :, 2][np.isfinite(xy[:, :, 2])]
+            planes = [-float(o.get("depth", 0.0)) for o in _obstacles(run) if o.get("type") in ("seabed", "surface")]
+            marks = list(z) + planes + ([] if p_target is None or len(p_target) < 3 else [p_target[2]])
+            if marks:
+                lo, hi = min(marks), max(marks)
+                pad = 0.08 * max(hi - lo, 1.0)
+                ax.set_ylim(lo - pad, hi + pad)
     ax_y.set_xlabel("t (s)")
     if t.size:
         ax_y.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)))

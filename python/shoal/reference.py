@@ -13,10 +13,14 @@ Conventions
   (D = 2, or 3 where a formula allows it). Forces and controls are ``(N, D)``.
 * ``term``: one entry of ``spec["terms"]``, a dict whose field names are the
   ones in the interface note (``c1_alpha``, ``lambda``, ``l_g``, ...).
-* ``obstacles``: a list of ``{"type": "disc", "centre": [...], "radius": R}``.
-  In 3-D a "disc" is a ball.
+* ``obstacles``: a list of obstacle dicts as in a world description, e.g.
+  ``{"type": "disc", "centre": [...], "radius": R}`` (in 3-D a "disc" is a ball), ``box``,
+  ``polygon``, ``wall``, ``pillar``, ``seabed``, ``surface`` (docs/obstacles.md). Term functions
+  take them where they are at the time of evaluation (obstacles_at), "velocity" being their
+  velocity then.
 * rho_g = |q_i - g| and n_RG = (g - q_i)/rho_g (unit vector from AUV to goal).
-  rho_k = |q_i - o_k| and a_hat = (q_i - o_k)/rho_k (from obstacle to AUV).
+  rho_k = max(0, R_ref,k + delta_k) and a_hat = n_hat_k, the signed distance to obstacle k's surface
+  and its outward normal (closest). For a disc rho_k = |q_i - o_k| and a_hat = (q_i - o_k)/rho_k.
   A unit vector of a zero vector is taken as 0. This gives zero force where
   the model defines it (exponential repulsion at an obstacle centre, any
   attraction at the goal).
@@ -51,7 +55,9 @@ __all__ = [
     "paper_literal_repulsion", "paper_literal_potential",
     "ge_cui_repulsion", "ge_cui_potential",
     "beta_agents",
-    "control", "simulate",
+    "DEFAULT_SCALE", "reference_radius", "obstacle_anchor", "obstacle_motion", "obstacle_at", "obstacles_at", "closest",
+    "winding_number",
+    "control", "initial_headings", "vehicle_step", "simulate",
     "paper_initial_state", "decelerate_b", "decelerate_c", "r1_spec",
     "PAPER_OBSTACLE_CENTRES", "PAPER_VX0", "PAPER_VY0", "R1_DURATION",
 ]
@@ -384,23 +390,258 @@ def gamma_agent_potential(q: np.ndarray, target_position: Any, term: Term) -> np
 # 3.2  Obstacle term: exponential repulsion and the velocity term
 # ---------------------------------------------------------------------------
 
-def _obstacle_arrays(obstacles: Obstacles, dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """Return obstacle centres (M, D) and radii (M,) from the list of disc dicts."""
-    for ob in obstacles:
-        if ob.get("type", "disc") != "disc":
-            raise ValueError(f"unsupported obstacle type {ob.get('type')!r}")
-    centres = np.array([ob["centre"] for ob in obstacles], dtype=float).reshape(-1, dim)
-    radii = np.array([ob["radius"] for ob in obstacles], dtype=float)
-    return centres, radii
+# Obstacle geometry (docs/obstacles.md). Every shape gives, at a point q, the signed distance delta to
+# its surface (m, negative inside) and the outward unit normal n_hat there, and has a reference radius
+# R_ref (m). The obstacle terms use rho = max(0, R_ref + delta) and a_hat = n_hat. For a disc (and a
+# pillar's side) rho is computed as the distance from the centre (axis), which it equals.
+# z is up (3-D): the sea surface is z = 0, a depth h is z = -h.
+
+DEFAULT_SCALE = 5.0   # m, R_ref of polygons, walls, seabed and surface without "scale"
+
+
+def reference_radius(ob: Mapping[str, Any]) -> float:
+    """Return R_ref (m): a disc's or pillar's radius, half a box's smallest side, else ob["scale"]."""
+    kind = ob.get("type", "disc")
+    if kind in ("disc", "pillar"):
+        return float(ob["radius"])
+    if kind == "box":
+        return 0.5 * float(np.min(np.subtract(ob["max"], ob["min"])))
+    return float(ob.get("scale", DEFAULT_SCALE))
+
+
+def obstacle_anchor(ob: Mapping[str, Any], dim: int) -> np.ndarray:
+    """Return the point (D,) in m that a moving obstacle's velocity or waypoints move.
+
+    It is a disc's centre, a box's centre, the centre of a polygon's or wall's bounding box, a pillar's
+    axis at the middle of its z range (z = 0 without one), and (0, 0, -depth) for the seabed or surface.
+    """
+    kind = ob.get("type", "disc")
+    if kind == "disc":
+        return np.array(ob["centre"], dtype=float)
+    if kind == "box":
+        return 0.5 * (np.array(ob["min"], dtype=float) + np.array(ob["max"], dtype=float))
+    if kind in ("polygon", "wall"):
+        v = np.array(ob["vertices" if kind == "polygon" else "points"], dtype=float)
+        return 0.5 * (v.min(axis=0) + v.max(axis=0))
+    if kind == "pillar":
+        lo, hi = ob.get("z_min"), ob.get("z_max")
+        mid = 0.5 * (lo + hi) if lo is not None and hi is not None else 0.0
+        return np.array([ob["centre"][0], ob["centre"][1], mid], dtype=float)
+    return np.array([0.0] * (dim - 1) + [-float(ob.get("depth", 0.0))])
+
+
+def _translated(ob: Mapping[str, Any], shift: np.ndarray) -> dict[str, Any]:
+    """Return a copy of obstacle ob with its geometry moved by shift (D,) m."""
+    out = dict(ob)
+    kind = ob.get("type", "disc")
+    if kind == "disc":
+        out["centre"] = (np.asarray(ob["centre"], dtype=float) + shift).tolist()
+    elif kind == "box":
+        out["min"] = (np.asarray(ob["min"], dtype=float) + shift).tolist()
+        out["max"] = (np.asarray(ob["max"], dtype=float) + shift).tolist()
+    elif kind in ("polygon", "wall"):
+        key = "vertices" if kind == "polygon" else "points"
+        out[key] = (np.asarray(ob[key], dtype=float) + shift).tolist()
+    elif kind == "pillar":
+        out["centre"] = (np.asarray(ob["centre"], dtype=float) + shift[:2]).tolist()
+        for key in ("z_min", "z_max"):
+            if ob.get(key) is not None:
+                out[key] = float(ob[key]) + float(shift[2])
+    return out
+
+
+def obstacle_motion(ob: Mapping[str, Any], t: float, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (anchor (D,) m, velocity (D,) m/s) of obstacle ob at time t (s).
+
+    The anchor (obstacle_anchor) moves at the constant ob["velocity"], or follows ob["waypoints"]
+    = [[t_k, position_k (D)], ...], linearly between rows and held (velocity 0) before the first and
+    after the last row; without either it stays where it is written.
+    """
+    velocity, waypoints = ob.get("velocity"), ob.get("waypoints")
+    a0 = obstacle_anchor(ob, dim)
+    if waypoints is not None:
+        rows = np.asarray(waypoints, dtype=float)
+        times, at = rows[:, 0], rows[:, 1:]
+        if t <= times[0]:
+            return at[0], np.zeros(dim)
+        if t >= times[-1]:
+            return at[-1], np.zeros(dim)
+        k = int(np.searchsorted(times, t, side="right")) - 1   # t_k <= t < t_k+1
+        v = (at[k + 1] - at[k]) / (times[k + 1] - times[k])
+        return at[k] + v * (t - times[k]), v
+    v = np.zeros(dim) if velocity is None else np.asarray(velocity, dtype=float)
+    return a0 + v * t, v
+
+
+def obstacle_at(ob: Mapping[str, Any], t: float, dim: int) -> dict[str, Any]:
+    """Return obstacle ob where it is at time t (s), with "velocity" its velocity then (m/s).
+
+    The shape as written moves rigidly with its anchor (obstacle_motion). A fixed obstacle is returned as is.
+    """
+    if ob.get("velocity") is None and ob.get("waypoints") is None:
+        return dict(ob)
+    a, v = obstacle_motion(ob, t, dim)
+    out = _translated(ob, a - obstacle_anchor(ob, dim))
+    out.pop("waypoints", None)
+    out["velocity"] = v.tolist()
+    return out
+
+
+def obstacles_at(obstacles: Obstacles, t: float, dim: int) -> list[dict[str, Any]]:
+    """Return every obstacle where it is at time t (s) (obstacle_at)."""
+    return [obstacle_at(ob, t, dim) for ob in obstacles]
+
+
+def _axis(dim: int, k: int, sign: Any) -> np.ndarray:
+    """Return sign * e_k, with sign of shape (N,) or scalar, as (N, D) or (D,)."""
+    sign = np.asarray(sign, dtype=float)
+    e = np.zeros(sign.shape + (dim,))
+    e[..., k] = sign
+    return e
+
+
+def _segments(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return, for points q (N, D) and segments a_j -> b_j (E, D): the closest point of the nearest
+    segment (N, D), its distance (N,) and its index (N,) (ties: the lowest)."""
+    e = b - a                                                       # (E, D)
+    len2 = np.sum(e * e, axis=-1)
+    s = np.einsum("ned,ed->ne", q[:, None, :] - a[None], e) * _inverse(len2)[None, :]
+    c = a[None] + np.clip(s, 0.0, 1.0)[..., None] * e[None]         # (N, E, D)
+    d2 = np.sum((q[:, None, :] - c) ** 2, axis=-1)
+    j = np.argmin(d2, axis=1)
+    rows = np.arange(len(q))
+    return c[rows, j], np.sqrt(d2[rows, j]), j
+
+
+def _right_normal(e: np.ndarray) -> np.ndarray:
+    """Return the unit vectors of e (..., 2) turned a quarter to the right."""
+    n = np.stack([e[..., 1], -e[..., 0]], axis=-1)
+    return _unit(n, np.linalg.norm(n, axis=-1))
+
+
+def winding_number(q: np.ndarray, vertices: Any) -> np.ndarray:
+    """Return the winding number (N,) of the closed polygon `vertices` (V, 2) around each q (N, 2)."""
+    v = np.asarray(vertices, dtype=float)
+    a, b = v, np.roll(v, -1, axis=0)
+    qx, qy = q[:, None, 0], q[:, None, 1]
+    left = (b[:, 0] - a[:, 0]) * (qy - a[:, 1]) - (qx - a[:, 0]) * (b[:, 1] - a[:, 1])   # (N, V)
+    up = (a[:, 1] <= qy) & (b[:, 1] > qy) & (left > 0)
+    down = (a[:, 1] > qy) & (b[:, 1] <= qy) & (left < 0)
+    return np.sum(up, axis=1) - np.sum(down, axis=1)
+
+
+def closest(q: np.ndarray, ob: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Return (delta (N,), n_hat (N, D)): the signed distance from each q (N, D) to the surface of
+    obstacle ob (m, negative inside) and the outward unit normal at the closest surface point, which is
+    q - delta n_hat. n_hat is 0 at a disc's centre and on a pillar's axis inside it.
+
+    disc/sphere: |q - o| - R. box: the distance to the box outside; inside, minus the distance to the
+    nearest face (ties: lowest axis, lower face first). polygon: the distance to its nearest edge, negative
+    where the winding number is not 0; on an edge, n_hat is the edge's outward normal. wall: the distance
+    to its segment chain minus half the thickness; on the chain, n_hat is the left of the segment. pillar:
+    a finite or infinite vertical cylinder. seabed: z + depth, n_hat = +z. surface: -depth - z, n_hat = -z.
+    """
+    q = np.asarray(q, dtype=float)
+    n, dim = q.shape
+    kind = ob.get("type", "disc")
+    if kind == "disc":
+        z = q - np.asarray(ob["centre"], dtype=float)
+        d = np.linalg.norm(z, axis=-1)
+        return d - float(ob["radius"]), _unit(z, d)
+    if kind == "seabed":
+        return q[:, 2] + float(ob["depth"]), _axis(dim, 2, np.ones(n))
+    if kind == "surface":
+        return -float(ob.get("depth", 0.0)) - q[:, 2], _axis(dim, 2, -np.ones(n))
+    if kind == "box":
+        lo, hi = np.asarray(ob["min"], dtype=float), np.asarray(ob["max"], dtype=float)
+        excess = np.where(q < lo, q - lo, np.where(q > hi, q - hi, 0.0))
+        outside = np.any((q < lo) | (q > hi), axis=1)
+        d_out = np.linalg.norm(excess, axis=-1)
+        gaps = np.stack([q - lo, hi - q], axis=-1).reshape(n, 2 * dim)   # lo0, hi0, lo1, hi1, ...
+        j = np.argmin(gaps, axis=1)
+        inward = np.zeros((n, dim))
+        inward[np.arange(n), j // 2] = np.where(j % 2 == 0, -1.0, 1.0)
+        delta = np.where(outside, d_out, -gaps[np.arange(n), j])
+        return delta, np.where(outside[:, None], _unit(excess, d_out), inward)
+    if kind in ("polygon", "wall"):
+        key = "vertices" if kind == "polygon" else "points"
+        v = np.asarray(ob[key], dtype=float)
+        a, b = (v, np.roll(v, -1, axis=0)) if kind == "polygon" else (v[:-1], v[1:])
+        c, d, j = _segments(q, a, b)
+        edge = _right_normal(b - a)[j]                     # outward for a counter-clockwise polygon
+        if kind == "wall":
+            normal = np.where((d > 0)[:, None], _unit(q - c, d), -edge)
+            return d - 0.5 * float(ob["thickness"]), normal
+        area2 = np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1])
+        sign = np.where(winding_number(q, v) != 0, -1.0, 1.0)
+        normal = np.where((d > 0)[:, None], sign[:, None] * _unit(q - c, d), np.sign(area2) * edge)
+        return sign * d, normal
+    if kind == "pillar":
+        radial = q.copy()
+        radial[:, :2] -= np.asarray(ob["centre"], dtype=float)
+        radial[:, 2] = 0.0
+        r = np.linalg.norm(radial, axis=-1)
+        out = _unit(radial, r)
+        d_r = r - float(ob["radius"])
+        z_lo = ob.get("z_min") if ob.get("z_min") is not None else -np.inf
+        z_hi = ob.get("z_max") if ob.get("z_max") is not None else np.inf
+        top, bottom = q[:, 2] - z_hi, z_lo - q[:, 2]
+        d_z = np.where(top > bottom, top, bottom)
+        cap = _axis(dim, 2, np.where(top > bottom, 1.0, -1.0))
+        corner = (d_r > 0) & (d_z > 0)
+        d_zc = np.where(corner, d_z, 0.0)                  # finite where it is used
+        d_rc = np.where(corner, d_r, 0.0)
+        rim = np.hypot(d_rc, d_zc)
+        side = d_r >= d_z
+        delta = np.where(corner, rim, np.where(side, d_r, d_z))
+        normal = np.where(corner[:, None], _unit(out * d_rc[:, None] + cap * d_zc[:, None], rim),
+                          np.where(side[:, None], out, cap))
+        return delta, normal
+    raise ValueError(f"unsupported obstacle type {kind!r}")
+
+
+def _pillar_side(q: np.ndarray, ob: Mapping[str, Any]) -> np.ndarray:
+    """Return where (N,) a pillar's closest surface point is on its side: q within its z range and
+    nearer the side than a cap (False for every other shape)."""
+    if ob.get("type") != "pillar":
+        return np.zeros(len(q), dtype=bool)
+    z_lo = ob.get("z_min") if ob.get("z_min") is not None else -np.inf
+    z_hi = ob.get("z_max") if ob.get("z_max") is not None else np.inf
+    d_z = np.maximum(q[:, 2] - z_hi, z_lo - q[:, 2])
+    d_r = np.linalg.norm(q[:, :2] - np.asarray(ob["centre"], dtype=float), axis=-1) - float(ob["radius"])
+    return (d_z <= 0) & (d_r >= d_z)
 
 
 def _obstacle_geometry(q: np.ndarray, obstacles: Obstacles):
-    """Return rho (N, M) in m, a_hat = (q_i - o_k)/rho (N, M, D) (0 at a centre), and radii (M,) (§1)."""
+    """Return rho (N, M) in m, a_hat (N, M, D) and R_ref (M,) (§1, docs/obstacles.md).
+
+    rho = max(0, R_ref + delta) and a_hat = n_hat; for a disc rho = |q_i - o_k| and
+    a_hat = (q_i - o_k)/rho (0 at a centre), and on a pillar's side the same in x-y.
+    """
     q = np.asarray(q, dtype=float)
-    centres, radii = _obstacle_arrays(obstacles, q.shape[-1])
-    away = q[:, None, :] - centres[None, :, :]
-    rho = np.linalg.norm(away, axis=-1)
-    return rho, _unit(away, rho), radii
+    n, dim = q.shape
+    rho, a_hat = np.zeros((n, len(obstacles))), np.zeros((n, len(obstacles), dim))
+    r_ref = np.array([reference_radius(ob) for ob in obstacles], dtype=float)
+    for k, ob in enumerate(obstacles):
+        delta, normal = closest(q, ob)
+        rho[:, k], a_hat[:, k] = np.maximum(0.0, r_ref[k] + delta), normal
+        if ob.get("type", "disc") == "disc":
+            away = q - np.asarray(ob["centre"], dtype=float)
+            rho[:, k] = np.linalg.norm(away, axis=-1)
+            a_hat[:, k] = _unit(away, rho[:, k])
+        side = _pillar_side(q, ob)
+        if side.any():
+            radial = q.copy()
+            radial[:, :2] -= np.asarray(ob["centre"], dtype=float)
+            radial[:, 2] = 0.0
+            r = np.linalg.norm(radial, axis=-1)
+            rho[side, k], a_hat[side, k] = r[side], _unit(radial, r)[side]
+    return rho, a_hat, r_ref
+
+
+def _obstacle_velocities(obstacles: Obstacles, dim: int) -> np.ndarray:
+    """Return each obstacle's current velocity (M, D) in m/s ("velocity", 0 if absent)."""
+    return np.array([ob.get("velocity") or [0.0] * dim for ob in obstacles], dtype=float).reshape(-1, dim)
 
 
 def repulsion_length(radius: Any, term: Term) -> Any:
@@ -479,16 +720,18 @@ def exponential_repulsion_potential(q: np.ndarray, obstacles: Obstacles, term: T
 def velocity_repulsion(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
     """Compute sum_k F_v,k (§3.2, the "F_rep generated by AUV speed"). q, p: (N, D). Returns (N, D).
 
-    F_v,k = k_v w_k max(0, -p_i . a_hat_k) a_hat_k, with
-    w_k = min(1, exp(-gamma [(rho_k/L)^n - (R_k/L)^n])). The term is dissipative: it only
-    cancels velocity directed toward the obstacle. It is 0 at a centre, where a_hat = 0.
+    F_v,k = k_v w_k max(0, -(p_i - v_k) . a_hat_k) a_hat_k, with
+    w_k = min(1, exp(-gamma [(rho_k/L)^n - (R_k/L)^n])) and v_k the obstacle's velocity (0 if fixed).
+    The term is dissipative: it only cancels velocity directed toward the obstacle. It is 0 at a centre,
+    where a_hat = 0.
     """
     rho, a_hat, radii = _obstacle_geometry(q, obstacles)
     gamma, n = term["gamma"], term["n"]
     big_l = np.asarray(repulsion_length(radii, term), dtype=float)[None, :]
     w = np.minimum(1.0, np.exp(-gamma * ((rho / big_l) ** n - (radii[None, :] / big_l) ** n)))
     w = np.where(within_exponential_reach(rho, radii, term), w, 0.0)
-    approach = np.maximum(0.0, -np.einsum("nmd,nd->nm", a_hat, np.asarray(p, dtype=float)))
+    p_rel = np.asarray(p, dtype=float)[:, None, :] - _obstacle_velocities(obstacles, a_hat.shape[-1])[None]
+    approach = np.maximum(0.0, -np.einsum("nmd,nmd->nm", a_hat, p_rel))
     return np.sum((term["k_v"] * w * approach)[..., None] * a_hat, axis=1)
 
 
@@ -573,10 +816,12 @@ def ge_cui_potential(q: np.ndarray, obstacles: Obstacles, target_position: Any, 
 def beta_agents(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) -> np.ndarray:
     """Compute the beta-agent obstacle term of §3.4 (Olfati-Saber, disc obstacles). q, p: (N, D) -> (N, D).
 
-    For each obstacle: mu = R/rho, P = I - a_hat a_hat^T, q_hat = mu q_i + (1-mu) o_k (closest
-    surface point) and p_hat = mu P p_i. Then
+    For each obstacle: P = I - a_hat a_hat^T, q_hat the closest surface point and
+    p_hat = v_k + mu P (p_i - v_k), v_k the obstacle's velocity (0 if fixed). On a disc, a sphere or a
+    pillar's side mu = R/rho and q_hat = mu q_i + (1-mu) o_k (o_k the centre, or the axis point at q_i's
+    height); on every other surface mu = 1 and q_hat = q_i - delta n_hat. Then
     u = c1b sum phi_beta(||q_hat - q_i||_sigma) n_hat + c2b sum b_k (p_hat - p_i), summed over
-    the k with ||q_hat - q_i|| < r', where n_hat = sigma_eps(q_hat - q_i),
+    the k with rho > 0 and ||q_hat - q_i|| < r', where n_hat = sigma_eps(q_hat - q_i),
     b_k = rho_h(||q_hat - q_i||_sigma / d_beta) and d_beta = ||d'||_sigma.
     """
     q = np.asarray(q, dtype=float)
@@ -584,14 +829,30 @@ def beta_agents(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) 
     eps, h = term["epsilon"], term["h"]
     d_beta = float(sigma_norm_scalar(term["d_prime"], eps))
     rho, a_hat, radii = _obstacle_geometry(q, obstacles)
-    centres, _ = _obstacle_arrays(obstacles, q.shape[-1])
-
-    mu = radii[None, :] / rho                                               # (N, M)
-    q_hat = mu[..., None] * q[:, None, :] + (1.0 - mu[..., None]) * centres[None, :, :]
-    p_along = np.einsum("nmd,nd->nm", a_hat, p)[..., None] * a_hat           # (a a^T) p
-    p_hat = mu[..., None] * (p[:, None, :] - p_along)                       # mu P p
+    n, dim = q.shape
+    mu = np.ones_like(rho)
+    q_hat = np.zeros_like(a_hat)
+    for k, ob in enumerate(obstacles):
+        delta, normal = closest(q, ob)
+        q_hat[:, k] = q - delta[:, None] * normal                          # flat faces: mu = 1
+        curved = np.full(n, ob.get("type", "disc") == "disc") | _pillar_side(q, ob)
+        if curved.any():
+            centre = np.zeros((n, dim))
+            centre[:, :len(ob["centre"])] = ob["centre"]
+            if ob.get("type") == "pillar":
+                centre[:, 2] = q[:, 2]
+            m = radii[k] * _inverse(rho[:, k])
+            curved_hat = m[:, None] * q + (1.0 - m[:, None]) * centre
+            if ob.get("type") == "pillar":
+                curved_hat[:, 2] = q[:, 2]
+            mu[curved, k] = m[curved]
+            q_hat[curved, k] = curved_hat[curved]
+    v = _obstacle_velocities(obstacles, dim)[None]                          # (1, M, D)
+    p_rel = p[:, None, :] - v
+    p_along = np.einsum("nmd,nmd->nm", a_hat, p_rel)[..., None] * a_hat      # (a a^T)(p - v)
+    p_hat = v + mu[..., None] * (p_rel - p_along)                           # v + mu P (p - v)
     diff = q_hat - q[:, None, :]                                            # (N, M, D)
-    active = np.linalg.norm(diff, axis=-1) < term["r_prime"]
+    active = (np.linalg.norm(diff, axis=-1) < term["r_prime"]) & (rho > 0)
     z = np.asarray(sigma_norm(diff, eps))
     grad_w = np.where(active, np.asarray(phi_beta(z, d_beta, h)), 0.0)[..., None]
     cons_w = np.where(active, np.asarray(bump(z / d_beta, h)), 0.0)[..., None]
@@ -604,11 +865,13 @@ def beta_agents(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) 
 # 3    The control law and 2  the integrator
 # ---------------------------------------------------------------------------
 
-def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: Term) -> np.ndarray:
-    """Compute one term's contribution to u, dispatching on term["type"] (interface note). (N, D)."""
+def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: Term,
+                  obstacles: Obstacles) -> np.ndarray:
+    """Compute one term's contribution to u, dispatching on term["type"] (interface note). (N, D).
+
+    `obstacles` are where they are at the time of evaluation (obstacles_at)."""
     kind = term["type"]
     goal = spec.get("target", {}).get("position")
-    obstacles = spec.get("obstacles", [])
     if kind == "formation":
         return formation(q, p, term)
     if kind == "exponential_attraction":
@@ -634,27 +897,84 @@ def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: T
     raise ValueError(f"unknown term type {kind!r}")
 
 
-def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any]) -> np.ndarray:
-    """Compute u_i as the sum of spec["terms"] in list order (§3, Eq. 1). Returns (N, D), m/s^2.
+def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.0) -> np.ndarray:
+    """Compute u_i as the sum of spec["terms"] in list order (§3, Eq. 1), with the obstacles where they
+    are at time t (s). Returns (N, D), m/s^2.
 
     Eq. 1 reads u = u^alpha + u^o + u^gamma.
     """
     q = np.asarray(q, dtype=float)
     p = np.asarray(p, dtype=float)
+    obstacles = obstacles_at(spec.get("obstacles", []), t, q.shape[-1])
     u = np.zeros_like(q)
     for term in spec.get("terms", []):
-        u = u + _term_control(q, p, spec, term)
+        u = u + _term_control(q, p, spec, term, obstacles)
     return u
+
+
+def _shorten(v: np.ndarray, limit: float | None) -> np.ndarray:
+    """Rows of v (N, D) longer than limit shortened to it, their direction kept."""
+    if limit is None:
+        return v
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(norm > limit, limit * _unit(v, norm[..., 0]), v)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles (rad) in [-pi, pi)."""
+    return angle - 2 * np.pi * np.floor((angle + np.pi) / (2 * np.pi))
+
+
+def initial_headings(q: np.ndarray, p: np.ndarray, target_position: Any) -> np.ndarray:
+    """Headings (N,) in rad of surge-yaw vehicles starting at q, p (N, D): along the horizontal velocity,
+    or toward the target where that is zero."""
+    toward = np.asarray(target_position, dtype=float) - q
+    moving = np.hypot(p[:, 0], p[:, 1]) > 0
+    return np.where(moving, np.arctan2(p[:, 1], p[:, 0]), np.arctan2(toward[:, 1], toward[:, 0]))
+
+
+def vehicle_step(q: np.ndarray, p: np.ndarray, heading: np.ndarray, u: np.ndarray, dt: float,
+                 vehicle: Mapping[str, Any], v_max: float | None = None):
+    """One semi-implicit Euler step of the vehicle model (§2, docs/vehicles.md): returns (q, p, heading).
+
+    double_integrator: p <- p + dt min(1, a_max/|u|) u; then p <- min(1, v_max/|p|) p; q <- q + dt p
+    (v_max: vehicle["v_max"] or the world's).
+    surge_yaw: aim a = p + dt u; turn toward a's horizontal direction at |psi'| <= turn_rate_max;
+    surge s <- clip(s + clip(a . e_psi - s, +-a_max dt), 0, v_max) along the new heading e_psi; in 3-D
+    the vertical speed w <- clip(w + clip(a_z - w, +-a_max dt), +-depth_rate_max); q <- q + dt p.
+    """
+    kind = vehicle.get("type", "double_integrator")
+    if kind == "double_integrator":
+        p = _shorten(p + dt * _shorten(u, vehicle.get("a_max")), vehicle.get("v_max", v_max))
+        return q + dt * p, p, heading
+    a_max, turn_max = vehicle["a_max"], vehicle["turn_rate_max"]
+    aim = p + dt * u
+    moving = (aim[:, 0] != 0) | (aim[:, 1] != 0)
+    error = _wrap(np.arctan2(aim[:, 1], aim[:, 0]) - heading)
+    turn = np.where(moving, np.clip(error / dt, -turn_max, turn_max), 0.0)
+    heading = _wrap(heading + turn * dt)
+    cos, sin = np.cos(heading), np.sin(heading)
+    surge = np.hypot(p[:, 0], p[:, 1])
+    wanted = aim[:, 0] * cos + aim[:, 1] * sin
+    surge = np.clip(surge + np.clip(wanted - surge, -a_max * dt, a_max * dt), 0.0, vehicle["v_max"])
+    p = p.copy()
+    p[:, 0], p[:, 1] = surge * cos, surge * sin
+    if p.shape[1] == 3:
+        w = p[:, 2]
+        limit = vehicle["depth_rate_max"]
+        p[:, 2] = np.clip(w + np.clip(aim[:, 2] - w, -a_max * dt, a_max * dt), -limit, limit)
+    return q + dt * p, p, heading
 
 
 def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int,
              record_every: int = 1) -> dict[str, np.ndarray]:
-    """Integrate q' = p, p' = u with semi-implicit Euler for `steps` steps (§2).
+    """Integrate the vehicles under the control law for `steps` steps (§2).
 
-    Each step: u_k = u(q_k, p_k); p_{k+1} = p_k + dt u_k; then, if spec["v_max"] is set,
-    p_{k+1} <- v_max p_{k+1}/||p_{k+1}|| where ||p_{k+1}|| > v_max; then q_{k+1} = q_k + dt p_{k+1}.
-    Frames are kept at steps 0, k, 2k, ... <= steps (k = record_every). Each frame holds q, p
-    and u = u(q, p) at that frame's state.
+    Each step: u_k = u(q_k, p_k) with the obstacles at t_k = k dt; then (q, p) move by vehicle_step
+    with spec["vehicle"] (default: the double integrator, p_{k+1} = p_k + dt u_k, then, if
+    spec["v_max"] is set, p_{k+1} <- v_max p_{k+1}/||p_{k+1}|| where ||p_{k+1}|| > v_max, then
+    q_{k+1} = q_k + dt p_{k+1}). Frames are kept at steps 0, k, 2k, ... <= steps (k = record_every).
+    Each frame holds q, p and u = u(q, p) at that frame's state.
 
     Returns a dict with "t" (T,) in s and "q", "p", "u" (T, N, D).
     """
@@ -662,24 +982,22 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
         raise ValueError("record_every must be >= 1")
     dt = float(spec["dt"])
     v_max = spec.get("v_max")
+    vehicle = spec.get("vehicle") or {"type": "double_integrator"}
     q = np.array(q0, dtype=float)
     p = np.array(p0, dtype=float)
+    heading = initial_headings(q, p, spec["target"]["position"]) if vehicle["type"] == "surge_yaw" else None
     frames = list(range(0, steps + 1, record_every))
     out = {key: np.empty((len(frames),) + q.shape) for key in ("q", "p", "u")}
     out["t"] = np.array(frames, dtype=float) * dt
     frame = 0
     for k in range(steps + 1):
-        u = control(q, p, spec)
+        u = control(q, p, spec, k * dt)
         if k % record_every == 0:
             out["q"][frame], out["p"][frame], out["u"][frame] = q, p, u
             frame += 1
         if k == steps:
             break
-        p = p + dt * u
-        if v_max is not None:
-            speed = np.linalg.norm(p, axis=-1, keepdims=True)
-            p = np.where(speed > v_max, v_max * _unit(p, speed[..., 0]), p)
-        q = q + dt * p
+        q, p, heading = vehicle_step(q, p, heading, u, dt, vehicle, v_max)
     return out
 
 

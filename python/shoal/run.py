@@ -22,6 +22,8 @@ class Run:
     the control evaluated at each frame's state. ``series`` holds swarm-wide measures per frame (F,):
     ``min_clearance`` m, ``min_separation`` m, ``components``, ``deviation_energy`` m², ``arrived``.
     ``metrics`` is the JSON-ready summary (see :func:`shoal.metrics.summarize`), measured at every step.
+    ``obstacle_positions`` (F, M, D) m: every obstacle's anchor at each frame when some obstacle moves
+    (see :mod:`shoal.obstacles`), else None.
     """
 
     scenario: Scenario
@@ -34,6 +36,8 @@ class Run:
     step: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0, dtype=np.uint64))
     #: Ids (N,) of the AUVs the arrays hold, when they hold only some (a large streamed run); None: all.
     agents: np.ndarray | None = None
+    #: Every obstacle's anchor (F, M, D) in m at each recorded frame, when some obstacle moves; else None.
+    obstacle_positions: np.ndarray | None = None
 
     @property
     def name(self) -> str:
@@ -41,7 +45,7 @@ class Run:
 
     @property
     def obstacles(self) -> list[dict[str, Any]]:
-        return [o.model_dump() for o in self.scenario.obstacles]
+        return [o.model_dump(exclude_none=True) for o in self.scenario.obstacles]
 
     @property
     def target(self) -> dict[str, Any]:
@@ -117,6 +121,7 @@ def simulate(
         series=series,
         metrics=summarize(scenario, raw),
         step=frames["step"],
+        obstacle_positions=frames.get("obstacles"),
     )
 
 

@@ -20,7 +20,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from shoal import _core
 from shoal.errors import ScenarioError
+from shoal.obstacles import Obstacle
 from shoal.terms import Term
+from shoal.vehicles import DoubleIntegrator, Vehicle
 
 BUILTIN_DIR = Path(__file__).parent / "scenarios"
 
@@ -36,7 +38,7 @@ class Integrator(_Model):
 
     dt: float = Field(0.02, description="time step (s), > 0")
     duration: float = Field(description="simulated time (s), > 0; steps = round(duration / dt)")
-    v_max: float | None = Field(None, description="speed cap (m/s), > 0, or none")
+    v_max: float | None = Field(None, description="speed cap (m/s), > 0, or none: the double integrator's (as vehicle.v_max)")
     record_every: int = Field(1, ge=1, description="record every k-th step (steps), ≥ 1")
 
     @property
@@ -47,14 +49,6 @@ class Integrator(_Model):
 class Target(_Model):
     position: list[float] = Field(description="target g (m), D coordinates")
     safe_radius: float = Field(description="radius of the safe area around g (m), > 0")
-
-
-class Disc(_Model):
-    """A disc (2-D) or sphere (3-D) obstacle."""
-
-    type: Literal["disc"] = "disc"
-    centre: list[float] = Field(description="centre o_k (m), D coordinates")
-    radius: float = Field(description="radius R_k (m), > 0")
 
 
 class Grid(_Model):
@@ -148,13 +142,24 @@ class Scenario(_Model):
     seed: int = Field(0, description="seed of every random choice the scenario makes")
     integrator: Integrator
     target: Target
-    obstacles: list[Disc] = []
+    obstacles: list[Obstacle] = Field([], description="see shoal.obstacles: discs, boxes, polygons, walls (2-D); "
+                                      "spheres, pillars, boxes, seabed, surface (3-D); fixed or moving")
     agents: Agents
+    vehicle: Vehicle = Field(default_factory=DoubleIntegrator, description="see shoal.vehicles; default: the paper's")
     controller: ControllerSpec
     provenance: dict[str, Provenance] = Field(
         default_factory=dict,
         description="where each value comes from: the paper, this project's assumption, tuning, or derived",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _disc_by_default(cls, data: Any) -> Any:
+        """An obstacle without ``type`` is a disc (as before there were other shapes)."""
+        if isinstance(data, dict) and isinstance(data.get("obstacles"), list):
+            obstacles = [{"type": "disc", **o} if isinstance(o, dict) and "type" not in o else o for o in data["obstacles"]]
+            data = {**data, "obstacles": obstacles}
+        return data
 
     @field_validator("name")
     @classmethod
@@ -200,7 +205,7 @@ class Scenario(_Model):
         """Checks what types cannot: dimensions, ranges (through the engine) and the initial state."""
         d = self.dim
         for key, point in [("target.position", self.target.position)] + [
-            (f"obstacles[{k}].centre", o.centre) for k, o in enumerate(self.obstacles)
+            (f"obstacles[{k}].centre", o.centre) for k, o in enumerate(self.obstacles) if o.type == "disc"
         ]:
             if len(point) != d:
                 raise ScenarioError(source, key, point, f"must have {d} coordinates (dim = {d})")
@@ -250,8 +255,9 @@ class Scenario(_Model):
             "dim": self.dim,
             "dt": self.integrator.dt,
             "v_max": self.integrator.v_max,
+            "vehicle": self.vehicle.model_dump(exclude_none=True),
             "target": self.target.model_dump(),
-            "obstacles": [o.model_dump() for o in self.obstacles],
+            "obstacles": [o.model_dump(exclude_none=True) for o in self.obstacles],
             "terms": [t.model_dump(by_alias=True) for t in self.controller.terms],
         }
 
@@ -264,7 +270,14 @@ class Scenario(_Model):
 
     # ---- TOML out -------------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        return self.model_dump(by_alias=True, exclude_none=True)
+        data = self.model_dump(by_alias=True, exclude_none=True)
+        # An obstacle reads best as its type, its shape, then its motion.
+        data["obstacles"] = [
+            {"type": o["type"], **{k: v for k, v in o.items() if k not in ("velocity", "waypoints")},
+             **{k: o[k] for k in ("velocity", "waypoints") if k in o}}
+            for o in data.get("obstacles", [])
+        ]
+        return data
 
     def to_toml(self) -> str:
         """The scenario as TOML, every value with a known provenance marked by a trailing comment."""

@@ -23,16 +23,24 @@ The data format embedded in the page (``<script type="application/json" id="shoa
   AUV, ``null`` if it never arrived);
 - ``positions``: little-endian float32, frame-major, shape (F, N, D), base64; ``speed``: float32 (F, N)
   in m/s, base64;
-- ``obstacles``: ``{"type": "disc", "centre": [..D], "radius": R}``, optionally with ``"track"``: F
-  centres, one per kept frame, for an obstacle that moves (the page draws it where the track puts it);
+- ``obstacles``: ``{"type": ..., "centre": [..D], "radius": R}``: ``centre`` is the obstacle's anchor
+  (a disc's centre; see :mod:`shoal.obstacles`) and ``radius`` its reference radius; a disc or sphere is
+  drawn as a circle of that radius. Any other shape has ``"views"``: for each view (``"xy"``, and ``"xz"``
+  in 3-D) a list of parts relative to the anchor, ``{"circle": [da, db, r]}``, ``{"polygon": [[da, db],
+  ...]}`` or ``{"band": [z, up]}`` (the seabed or surface seen from the side: water on the ``up`` side of
+  the height z). Optionally ``"track"``: F anchors, one per kept frame, for an obstacle that moves (the
+  page draws it where the track puts it);
+- ``clearance`` (only when some obstacle is not a disc): little-endian float32 (F, N), base64, each kept
+  AUV's signed distance to the nearest obstacle surface (m) at each kept frame, and ``nearest``, the index
+  of that obstacle, likewise; the page shows these instead of measuring to circles;
 - ``target``: ``{"position": [..D], "safe_radius": R}``; ``formation_range_m``: r, or ``null``;
 - ``series``: ``t``, ``min_clearance``, ``min_separation`` (bucket minima of the per-frame series, so
   dips survive decimation; ``null`` where a value does not exist);
 - ``metrics``: the run's summary (measured at every integration step); ``extent``: [min, max] per axis;
 - ``decimation``: what was thinned, and ``note``, the sentence the page shows.
 
-Moving obstacles: a run object with an ``obstacle_positions`` array (F, K, D) in m, one centre per
-recorded frame and obstacle, has its obstacles drawn moving; run folders do not carry one yet.
+Moving obstacles: a run object with an ``obstacle_positions`` array (F, K, D) in m, one anchor per
+recorded frame and obstacle (a run folder's ``obstacles.parquet``), has its obstacles drawn moving.
 """
 
 from __future__ import annotations
@@ -210,9 +218,40 @@ def agent_colours(n: int) -> list[str] | None:
     return [to_hex(cmap(i)) for i in range(n)]
 
 
+def _anchor(o: dict[str, Any], d: int) -> np.ndarray:
+    from shoal.reference import obstacle_anchor
+
+    return obstacle_anchor(o, d)
+
+
+def obstacle_bounds(o: dict[str, Any], d: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis [lo, hi] (D,) of an obstacle as written (m); ±inf where it is unbounded (the seabed and
+    surface span every x and y: NaN there, so that they do not count)."""
+    kind = o.get("type", "disc")
+    lo, hi = np.full(d, np.nan), np.full(d, np.nan)
+    if kind == "disc":
+        c = np.asarray(o["centre"], dtype=float)[:d]
+        if len(c) == d:
+            lo, hi = c - float(o["radius"]), c + float(o["radius"])
+    elif kind == "box":
+        lo, hi = np.asarray(o["min"], dtype=float), np.asarray(o["max"], dtype=float)
+    elif kind in ("polygon", "wall"):
+        v = np.asarray(o["vertices" if kind == "polygon" else "points"], dtype=float)
+        h = 0.5 * float(o.get("thickness", 0.0))
+        lo, hi = v.min(axis=0) - h, v.max(axis=0) + h
+    elif kind == "pillar":
+        c, r = np.asarray(o["centre"], dtype=float), float(o["radius"])
+        lo = np.array([c[0] - r, c[1] - r, o.get("z_min") if o.get("z_min") is not None else -math.inf])
+        hi = np.array([c[0] + r, c[1] + r, o.get("z_max") if o.get("z_max") is not None else math.inf])
+    elif kind in ("seabed", "surface") and d == 3:
+        lo[2] = hi[2] = -float(o.get("depth", 0.0))
+    return lo, hi
+
+
 def extent(q: np.ndarray, obstacles: list[dict[str, Any]], track: np.ndarray | None,
            target: dict[str, Any] | None) -> list[list[float]]:
-    """[min, max] per axis (m) of every recorded position, obstacle (with its radius) and the safe area."""
+    """[min, max] per axis (m) of every recorded position, obstacle (to its bounded extent; moving ones
+    over their track) and the safe area."""
     d = q.shape[2]
     flat = q.reshape(-1, d)
     flat = flat[np.all(np.isfinite(flat), axis=1)]
@@ -220,15 +259,19 @@ def extent(q: np.ndarray, obstacles: list[dict[str, Any]], track: np.ndarray | N
     hi = list(flat.max(axis=0)) if len(flat) else [-math.inf] * d
     boxes = []
     for k, o in enumerate(obstacles):
-        centres = [np.asarray(o["centre"], dtype=float)] if track is None else list(track[:, k])
-        boxes += [(c, float(o["radius"])) for c in centres]
+        b_lo, b_hi = obstacle_bounds(o, d)
+        shifts = [np.zeros(d)] if track is None else list(track[:, k] - _anchor(o, d))
+        boxes += [(b_lo + s, b_hi + s) for s in shifts]
     if target:
-        boxes.append((np.asarray(target["position"], dtype=float), float(target.get("safe_radius") or 0.0)))
-    for c, r in boxes:
-        if len(c) >= d and np.all(np.isfinite(c[:d])):
-            for a in range(d):
-                lo[a] = min(lo[a], c[a] - r)
-                hi[a] = max(hi[a], c[a] + r)
+        c, r = np.asarray(target["position"], dtype=float), float(target.get("safe_radius") or 0.0)
+        if len(c) >= d:
+            boxes.append((c[:d] - r, c[:d] + r))
+    for b_lo, b_hi in boxes:
+        for a in range(d):
+            if math.isfinite(b_lo[a]):
+                lo[a] = min(lo[a], b_lo[a])
+            if math.isfinite(b_hi[a]):
+                hi[a] = max(hi[a], b_hi[a])
     out = []
     for a in range(d):
         if not (math.isfinite(lo[a]) and math.isfinite(hi[a])):
@@ -326,12 +369,10 @@ def replay_data(run: Any, *, max_frames: int = MAX_FRAMES, sample_budget: int = 
     speed = np.linalg.norm(v[fidx][:, aidx], axis=2)
     trail_agents = min(len(aidx), MAX_TRAIL_AGENTS)
 
-    obstacle_data = []
-    for k, o in enumerate(obstacles):
-        item = {"type": o.get("type", "disc"), "centre": [float(c) for c in o["centre"]], "radius": float(o["radius"])}
+    obstacle_data = [obstacle_item(o, d) for o in obstacles]
+    for k, item in enumerate(obstacle_data):
         if track is not None:
             item["track"] = [[round(float(c), 6) for c in row] for row in track[fidx, k]]
-        obstacle_data.append(item)
 
     raw_series = getattr(run, "series", None) or {}
     wanted = {key: np.asarray(raw_series[key], dtype=float) for key in ("min_clearance", "min_separation")
@@ -374,6 +415,7 @@ def replay_data(run: Any, *, max_frames: int = MAX_FRAMES, sample_budget: int = 
         "positions": {"dtype": "float32", "shape": [len(fidx), len(aidx), d], "b64": _b64(q[fidx][:, aidx])},
         "speed": {"dtype": "float32", "shape": [len(fidx), len(aidx)], "b64": _b64(speed)},
         "obstacles": obstacle_data,
+        **clearance_data(q[fidx][:, aidx], obstacles, None if track is None else track[fidx], t[fidx]),
         "target": target and {"position": [float(c) for c in target["position"]],
                               "safe_radius": float(target.get("safe_radius") or 0.0)},
         "formation_range_m": formation_range(run),
@@ -392,6 +434,55 @@ def replay_data(run: Any, *, max_frames: int = MAX_FRAMES, sample_budget: int = 
             "note": note,
         },
     })
+
+
+def obstacle_item(o: dict[str, Any], d: int) -> dict[str, Any]:
+    """An obstacle as the page draws it (see the module's docstring): its anchor, its reference radius and,
+    unless it is a disc or sphere, its outline in each view relative to the anchor."""
+    from shoal.plot import obstacle_outline
+    from shoal.reference import reference_radius
+
+    kind = o.get("type", "disc")
+    anchor = _anchor(o, d)
+    item: dict[str, Any] = {"type": kind, "centre": [float(c) for c in anchor], "radius": reference_radius(o)}
+    if kind == "disc":
+        return item
+    views = {}
+    for name, (a, b) in (("xy", (0, 1)), ("xz", (0, 2)))[: 1 if d == 2 else 2]:
+        parts = []
+        for part, data in obstacle_outline(o, a, b):
+            if part == "circle":
+                parts.append({"circle": [data[0] - anchor[a], data[1] - anchor[b], data[2]]})
+            elif part == "polygon":
+                rel = np.asarray(data, dtype=float) - anchor[[a, b]]
+                parts.append({"polygon": [[round(float(x), 6), round(float(y), 6)] for x, y in rel]})
+            else:
+                parts.append({"band": [float(data[0]), float(data[1])]})
+        views[name] = parts
+    item["views"] = views
+    return item
+
+
+def clearance_data(q: np.ndarray, obstacles: list[dict[str, Any]], track: np.ndarray | None,
+                   t: np.ndarray) -> dict[str, Any]:
+    """``clearance`` and ``nearest`` (see the module's docstring) for kept frames q (F, N, D) at times t (F,)
+    s, when some obstacle is not a disc; else nothing (the page measures to the circles itself)."""
+    from shoal.reference import closest, obstacle_at
+
+    if all(o.get("type", "disc") == "disc" for o in obstacles) or not obstacles:
+        return {}
+    f, n, d = q.shape
+    best = np.full((f, n), np.inf)
+    which = np.zeros((f, n))
+    for k, o in enumerate(obstacles):
+        if track is None:
+            delta = closest(q.reshape(-1, d), o)[0].reshape(f, n)
+        else:  # where the obstacle is at each kept frame
+            delta = np.stack([closest(q[j], obstacle_at(o, float(t[j]), d))[0] for j in range(f)])
+        closer = delta < best
+        best = np.where(closer, delta, best)
+        which = np.where(closer, k, which)
+    return {"clearance": {"dtype": "float32", "shape": [f, n], "b64": _b64(best), "nearest_b64": _b64(which)}}
 
 
 def default_speed(duration: float) -> float:

@@ -3,6 +3,7 @@
 
 use crate::control::PARALLEL_MIN_AGENTS;
 use crate::neighbors::Neighbours;
+use crate::obstacles::Shape;
 use crate::spec::World;
 use crate::vector::Vector;
 use rayon::prelude::*;
@@ -13,7 +14,8 @@ pub const DEFAULT_PROXIMITY_RANGE: f64 = 10.0;
 /// One agent's measures so far. Times in s, distances in m.
 #[derive(Clone, Copy, Debug)]
 pub struct AgentRecord {
-    /// Smallest signed distance to any obstacle surface (m); +∞ without obstacles. With many obstacles
+    /// Smallest signed distance δ to any obstacle surface (m), against each obstacle where it is at that
+    /// time; +∞ without obstacles. With many obstacles
     /// only those within reach of the obstacle terms are measured, so a clearance larger than that
     /// reach may read as +∞.
     pub min_clearance: f64,
@@ -107,11 +109,13 @@ impl Metrics {
             let qi = q[i];
             for &k in controller.nearby_obstacles(qi) {
                 let obstacle = &obstacles[k as usize];
-                // Only a centre distance below (current minimum + R) can set a new minimum: compare
-                // squares first and take the root only then.
-                let reach = record.min_clearance + obstacle.radius;
-                if reach > 0.0 && (qi - obstacle.centre).norm_squared() >= reach * reach {
-                    continue;
+                // For a disc, only a centre distance below (current minimum + R) can set a new
+                // minimum: compare squares first and take the root only then.
+                if let Shape::Disc { centre, radius } = &obstacle.shape {
+                    let reach = record.min_clearance + radius;
+                    if reach > 0.0 && (qi - *centre).norm_squared() >= reach * reach {
+                        continue;
+                    }
                 }
                 let c = obstacle.clearance(qi);
                 if c < record.min_clearance {

@@ -1,14 +1,15 @@
-//! The step loop: evaluate every control from the read-only state, then integrate; record every k-th step.
+//! The step loop: evaluate every control from the read-only state, then move the vehicles; record every k-th
+//! step.
 
 use crate::control::{Scratch, Term};
-use crate::dynamics::integrate;
 use crate::error::{Error, Result};
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
 use crate::neighbors::{CellList, Neighbours};
 use crate::spec::World;
 use crate::vector::Vector;
 
-/// Recorded frames, flat and row-major: `q`, `p`, `u` have shape (frames, N, D), `t` and `step` (frames,).
+/// Recorded frames, flat and row-major: `q`, `p`, `u` have shape (frames, N, D), `t` and `step` (frames,);
+/// `obstacles` (frames, M, D) holds every obstacle's anchor (m) when some obstacle moves, else nothing.
 #[derive(Clone, Debug, Default)]
 pub struct Frames {
     pub step: Vec<u64>,
@@ -16,6 +17,7 @@ pub struct Frames {
     pub q: Vec<f64>,
     pub p: Vec<f64>,
     pub u: Vec<f64>,
+    pub obstacles: Vec<f64>,
 }
 
 impl Frames {
@@ -59,6 +61,8 @@ pub struct Simulation<const D: usize> {
     q: Vec<Vector<D>>,
     p: Vec<Vector<D>>,
     u: Vec<Vector<D>>,
+    /// Headings (rad) of surge-yaw vehicles; empty for the double integrator.
+    heading: Vec<f64>,
     step: u64,
     cells: CellList,
     neighbours: Neighbours,
@@ -79,7 +83,12 @@ impl<const D: usize> Simulation<D> {
         }
         let q: Vec<Vector<D>> = q.chunks_exact(D).map(Vector::from_slice).collect();
         let p: Vec<Vector<D>> = p.chunks_exact(D).map(Vector::from_slice).collect();
+        let mut world = world;
+        world.controller.set_time(0.0);
         world.check_state(&q, &p)?;
+        let heading = world
+            .vehicle
+            .initial_headings(&q, &p, world.controller.target())?;
         let n = q.len();
         let lattice_spacing = world.controller.terms().iter().find_map(|t| match t {
             Term::Formation(f) => Some(f.d),
@@ -90,6 +99,7 @@ impl<const D: usize> Simulation<D> {
             u: vec![Vector::ZERO; n],
             q,
             p,
+            heading,
             step: 0,
             cells: CellList::default(),
             neighbours: Neighbours::default(),
@@ -122,6 +132,11 @@ impl<const D: usize> Simulation<D> {
         &self.p
     }
 
+    /// Headings (rad, in [−π, π)) of surge-yaw vehicles; empty for the double integrator.
+    pub fn headings(&self) -> &[f64] {
+        &self.heading
+    }
+
     /// Controls at the current state (m/s²): what the next step applies.
     pub fn controls(&self) -> &[Vector<D>] {
         &self.u
@@ -142,7 +157,8 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// Phase one at the current state: neighbours, every agent's control, and the state's measures.
+    /// Phase one at the current state (obstacles already where they are at this time): neighbours, every
+    /// agent's control, and the state's measures.
     fn evaluate(&mut self) {
         let range = self.proximity_range();
         self.cells.build(&self.q, range, &mut self.neighbours);
@@ -161,6 +177,12 @@ impl<const D: usize> Simulation<D> {
     fn record(&mut self, frames: &mut Frames) {
         let t = self.time();
         frames.push(self.step, t, &self.q, &self.p, &self.u);
+        let controller = &self.world.controller;
+        if controller.has_moving_obstacles() {
+            for o in controller.obstacles() {
+                frames.obstacles.extend_from_slice(&o.anchor.0);
+            }
+        }
         self.metrics.observe_frame(
             &self.world,
             t,
@@ -182,15 +204,17 @@ impl<const D: usize> Simulation<D> {
             self.record(frames);
         }
         for _ in 0..steps {
-            integrate(
+            self.world.vehicle.step(
                 &mut self.q,
                 &mut self.p,
+                &mut self.heading,
                 &self.u,
                 self.world.dt,
-                self.world.v_max,
             );
             self.metrics.observe_step(self.world.dt, &self.p, &self.u);
             self.step += 1;
+            let t = self.time();
+            self.world.controller.set_time(t);
             self.evaluate();
             if self.step % every == 0 {
                 self.record(frames);

@@ -1,6 +1,7 @@
 //! World descriptions as data (JSON, as written by Shoal's scenario layer) and their validation.
 
 use crate::control::{Controller, Term};
+use crate::dynamics::{Vehicle, VehicleSpec};
 use crate::error::{Error, Result};
 use crate::obstacles::{compile_obstacles, ObstacleSpec};
 use crate::vector::Vector;
@@ -23,9 +24,12 @@ pub struct WorldSpec {
     pub dim: usize,
     /// Time step dt (s), > 0.
     pub dt: f64,
-    /// Optional speed cap (m/s), > 0.
+    /// Optional speed cap (m/s), > 0: the double integrator's speed limit (also `vehicle.v_max`).
     #[serde(default)]
     pub v_max: Option<f64>,
+    /// The vehicle model; absent: the paper's double integrator.
+    #[serde(default)]
+    pub vehicle: VehicleSpec,
     pub target: TargetSpec,
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
@@ -42,7 +46,7 @@ impl WorldSpec {
 #[derive(Clone, Debug)]
 pub struct World<const D: usize> {
     pub dt: f64,
-    pub v_max: Option<f64>,
+    pub vehicle: Vehicle,
     pub safe_radius: f64,
     pub controller: Controller<D>,
 }
@@ -64,6 +68,7 @@ impl<const D: usize> World<D> {
                 return Err(Error::invalid("v_max", v, "must be a finite speed > 0 m/s"));
             }
         }
+        let vehicle = Vehicle::new(&spec.vehicle, D, spec.v_max)?;
         if !(spec.target.safe_radius.is_finite() && spec.target.safe_radius > 0.0) {
             return Err(Error::invalid(
                 "target.safe_radius",
@@ -75,13 +80,14 @@ impl<const D: usize> World<D> {
         let obstacles = compile_obstacles::<D>(&spec.obstacles)?;
         Ok(World {
             dt: spec.dt,
-            v_max: spec.v_max,
+            vehicle,
             safe_radius: spec.target.safe_radius,
             controller: Controller::new(spec.terms.clone(), target, obstacles)?,
         })
     }
 
-    /// Checks an initial state: finite values, at least one agent, no agent inside an obstacle.
+    /// Checks an initial state: finite values, at least one agent, no agent inside an obstacle, none
+    /// faster than its vehicle can go.
     pub fn check_state(&self, q: &[Vector<D>], p: &[Vector<D>]) -> Result<()> {
         if q.is_empty() {
             return Err(Error::invalid(
@@ -113,22 +119,21 @@ impl<const D: usize> World<D> {
                 ));
             }
             let obstacles = self.controller.obstacles();
-            // Every obstacle that contains a point is among its nearby ones (reach ≥ radius).
+            // Every obstacle that contains a point is among its nearby ones (its region covers it).
             for &k in self.controller.nearby_obstacles(*qi) {
                 let obstacle = &obstacles[k as usize];
                 if obstacle.clearance(*qi) <= 0.0 {
                     return Err(Error::invalid(
                         format!("agents.positions[{i}]"),
                         format!("{:?}", qi.0),
-                        format!(
-                            "starts inside obstacle {k} (centre {:?}, radius {} m)",
-                            obstacle.centre.0, obstacle.radius
-                        ),
+                        format!("starts inside obstacle {k} ({})", obstacle.describe()),
                     ));
                 }
             }
         }
-        Ok(())
+        self.vehicle
+            .initial_headings(q, p, self.controller.target())
+            .map(|_| ())
     }
 }
 

@@ -68,3 +68,153 @@ fn unknown_fields_are_refused() {
     let text = paper_like(r#"{"type": "damping", "c2_gamma": 0.1, "c3": 1}"#);
     assert!(matches!(WorldSpec::from_json(&text), Err(Error::Parse(_))));
 }
+
+fn world_with(dim: usize, obstacle: &str, vehicle: &str) -> String {
+    let target = if dim == 2 {
+        "[300.0, 300.0]"
+    } else {
+        "[300.0, 300.0, -10.0]"
+    };
+    format!(
+        r#"{{"dim": {dim}, "dt": 0.02, {vehicle}
+            "target": {{"position": {target}, "safe_radius": 20.0}},
+            "obstacles": [{obstacle}],
+            "terms": [{{"type": "damping", "c2_gamma": 0.1}}]}}"#
+    )
+}
+
+fn key_of_world(dim: usize, text: &str) -> String {
+    let spec = WorldSpec::from_json(text).unwrap();
+    let err = if dim == 2 {
+        World::<2>::new(&spec).err()
+    } else {
+        World::<3>::new(&spec).err()
+    };
+    key_of(err.expect("refused"))
+}
+
+#[test]
+fn bad_shapes_and_vehicles_name_their_key() {
+    let cases = [
+        (
+            2,
+            r#"{"type": "box", "min": [0, 0], "max": [5, 0]}"#,
+            "",
+            "obstacles[0].max",
+        ),
+        (
+            2,
+            r#"{"type": "polygon", "vertices": [[0, 0], [1, 1]]}"#,
+            "",
+            "obstacles[0].vertices",
+        ),
+        (
+            2,
+            r#"{"type": "polygon", "vertices": [[0, 0], [4, 4], [4, 0], [0, 4]]}"#,
+            "",
+            "obstacles[0].vertices",
+        ),
+        (
+            2,
+            r#"{"type": "wall", "points": [[0, 0], [4, 4]], "thickness": 0}"#,
+            "",
+            "obstacles[0].thickness",
+        ),
+        (
+            2,
+            r#"{"type": "seabed", "depth": 30}"#,
+            "",
+            "obstacles[0].type",
+        ),
+        (
+            3,
+            r#"{"type": "polygon", "vertices": [[0, 0], [1, 0], [0, 1]]}"#,
+            "",
+            "obstacles[0].type",
+        ),
+        (
+            3,
+            r#"{"type": "pillar", "centre": [0, 0], "radius": -1}"#,
+            "",
+            "obstacles[0].radius",
+        ),
+        (
+            3,
+            r#"{"type": "pillar", "centre": [0, 0], "radius": 1, "z_min": 2, "z_max": 1}"#,
+            "",
+            "obstacles[0].z_max",
+        ),
+        (
+            3,
+            r#"{"type": "surface", "depth": -1}"#,
+            "",
+            "obstacles[0].depth",
+        ),
+        (
+            2,
+            r#"{"type": "disc", "centre": [0, 0], "radius": 1, "waypoints": [[1, 0, 0], [1, 5, 5]]}"#,
+            "",
+            "obstacles[0].waypoints[1]",
+        ),
+        (
+            2,
+            r#"{"type": "disc", "centre": [0, 0], "radius": 1, "velocity": [1, 0], "waypoints": [[0, 0, 0]]}"#,
+            "",
+            "obstacles[0].waypoints",
+        ),
+        (
+            2,
+            r#"{"type": "disc", "centre": [0, 0], "radius": 1}"#,
+            r#""vehicle": {"type": "surge_yaw", "v_max": 2, "a_max": 1, "turn_rate_max": 0},"#,
+            "vehicle.turn_rate_max",
+        ),
+        (
+            3,
+            r#"{"type": "seabed", "depth": 30}"#,
+            r#""vehicle": {"type": "surge_yaw", "v_max": 2, "a_max": 1, "turn_rate_max": 0.3},"#,
+            "vehicle.depth_rate_max",
+        ),
+        (
+            2,
+            r#"{"type": "disc", "centre": [0, 0], "radius": 1}"#,
+            r#""v_max": 3, "vehicle": {"type": "double_integrator", "v_max": 3},"#,
+            "vehicle.v_max",
+        ),
+    ];
+    for (dim, obstacle, vehicle, key) in cases {
+        assert_eq!(
+            key_of_world(dim, &world_with(dim, obstacle, vehicle)),
+            key,
+            "{obstacle} {vehicle}"
+        );
+    }
+}
+
+#[test]
+fn an_agent_inside_any_shape_is_refused() {
+    for (obstacle, q) in [
+        (
+            r#"{"type": "box", "min": [0, 0], "max": [5, 5]}"#,
+            [1.0, 1.0],
+        ),
+        (
+            r#"{"type": "polygon", "vertices": [[0, 0], [6, 0], [0, 6]]}"#,
+            [1.0, 1.0],
+        ),
+        (
+            r#"{"type": "wall", "points": [[0, 0], [6, 0]], "thickness": 1}"#,
+            [3.0, 0.2],
+        ),
+        (
+            r#"{"type": "disc", "centre": [50, 50], "radius": 2, "waypoints": [[0, 1, 1], [9, 50, 50]]}"#,
+            [1.5, 1.0],
+        ),
+    ] {
+        let spec = WorldSpec::from_json(&world_with(2, obstacle, "")).unwrap();
+        let world = World::<2>::new(&spec).unwrap();
+        let err = Simulation::new(world, &[100.0, 100.0, q[0], q[1]], &[0.0; 4])
+            .err()
+            .unwrap();
+        assert_eq!(key_of(err), "agents.positions[1]", "{obstacle}");
+    }
+}

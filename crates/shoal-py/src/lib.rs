@@ -121,7 +121,8 @@ impl Simulation {
     }
 
     /// Advances `steps` steps; returns the frames taken: step (F,), t (F,) s, q (F, N, D) m,
-    /// p (F, N, D) m/s, u (F, N, D) m/s². The GIL is released while it runs.
+    /// p (F, N, D) m/s, u (F, N, D) m/s², and, when some obstacle moves, obstacles (F, M, D) m: every
+    /// obstacle's anchor. The GIL is released while it runs.
     #[pyo3(signature = (steps, record_every = 1, threads = None))]
     fn advance<'py>(
         &mut self,
@@ -131,15 +132,21 @@ impl Simulation {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let inner = &mut self.inner;
-        let (frames, n) = py.detach(|| {
+        let (frames, n, m) = py.detach(|| {
             with_threads(threads, || {
                 let mut frames = Frames::default();
-                let n = with_sim!(inner, s => { s.advance(steps, record_every, &mut frames); s.positions().len() });
-                (frames, n)
+                let (n, m) = with_sim!(inner, s => {
+                    s.advance(steps, record_every, &mut frames);
+                    (s.positions().len(), s.world().controller.obstacles().len())
+                });
+                (frames, n, m)
             })
         })?;
         let f = frames.len();
         let out = PyDict::new(py);
+        if !frames.obstacles.is_empty() {
+            out.set_item("obstacles", array3(py, frames.obstacles, [f, m, self.dim])?)?;
+        }
         out.set_item("step", frames.step.into_pyarray(py))?;
         out.set_item("t", frames.t.into_pyarray(py))?;
         out.set_item("q", array3(py, frames.q, [f, n, self.dim])?)?;
@@ -240,6 +247,19 @@ fn compute<const D: usize>(
     u.iter().flat_map(|v| v.0).collect()
 }
 
+impl Controller {
+    fn set_time(&mut self, t: f64) -> PyResult<()> {
+        if !t.is_finite() {
+            return Err(PyValueError::new_err("t must be a finite time (s)"));
+        }
+        match &mut self.inner {
+            AnyController::D2(c) => c.set_time(t),
+            AnyController::D3(c) => c.set_time(t),
+        }
+        Ok(())
+    }
+}
+
 #[pymethods]
 impl Controller {
     #[new]
@@ -265,13 +285,68 @@ impl Controller {
         self.dim
     }
 
-    /// Controls u (N, D) in m/s² for positions q (N, D) in m and velocities p (N, D) in m/s.
+    /// Every obstacle's anchor (M, D) in m at time t (s) (see shoal-core's obstacle specs).
+    #[pyo3(signature = (t = 0.0))]
+    fn obstacle_anchors<'py>(&mut self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        self.set_time(t)?;
+        let anchors: Vec<f64> = match &self.inner {
+            AnyController::D2(c) => c.obstacles().iter().flat_map(|o| o.anchor.0).collect(),
+            AnyController::D3(c) => c.obstacles().iter().flat_map(|o| o.anchor.0).collect(),
+        };
+        let m = anchors.len() / self.dim;
+        Ok(anchors.into_pyarray(py).reshape([m, self.dim])?.into_any())
+    }
+
+    /// `(δ, n̂)` of every obstacle at points q (N, D) at time t (s): signed distances (N, M) in m,
+    /// negative inside, and outward unit normals (N, M, D).
+    #[pyo3(signature = (q, t = 0.0))]
+    fn closest<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: PyReadonlyArray2<'_, f64>,
+        t: f64,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        self.set_time(t)?;
+        let qs = flat(&q, self.dim, "q")?;
+        fn all<const D: usize>(c: &shoal_core::Controller<D>, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+            let (mut delta, mut normal) = (Vec::new(), Vec::new());
+            for qi in vectors::<D>(q) {
+                for o in c.obstacles() {
+                    let n = o.closest(qi);
+                    delta.push(n.delta);
+                    normal.extend_from_slice(&n.normal.0);
+                }
+            }
+            (delta, normal)
+        }
+        let (delta, normal, m) = match &self.inner {
+            AnyController::D2(c) => {
+                let (d, n) = all(c, qs);
+                (d, n, c.obstacles().len())
+            }
+            AnyController::D3(c) => {
+                let (d, n) = all(c, qs);
+                (d, n, c.obstacles().len())
+            }
+        };
+        let n = qs.len() / self.dim;
+        Ok((
+            delta.into_pyarray(py).reshape([n, m])?.into_any(),
+            array3(py, normal, [n, m, self.dim])?,
+        ))
+    }
+
+    /// Controls u (N, D) in m/s² for positions q (N, D) in m and velocities p (N, D) in m/s, with the
+    /// obstacles where they are at time t (s).
+    #[pyo3(signature = (q, p, t = 0.0))]
     fn control<'py>(
         &mut self,
         py: Python<'py>,
         q: PyReadonlyArray2<'_, f64>,
         p: PyReadonlyArray2<'_, f64>,
+        t: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.set_time(t)?;
         let (qs, ps) = (flat(&q, self.dim, "q")?, flat(&p, self.dim, "p")?);
         if qs.len() != ps.len() {
             return Err(PyValueError::new_err("q and p must have the same shape"));
@@ -299,15 +374,18 @@ impl Controller {
     }
 
     /// Decentralised form: the control (D,) of one vehicle at q_i, p_i (D,) from the neighbour states it
-    /// knows, neighbour_q and neighbour_p (K, D).
+    /// knows, neighbour_q and neighbour_p (K, D), at time t (s).
+    #[pyo3(signature = (q_i, p_i, neighbour_q, neighbour_p, t = 0.0))]
     fn control_one<'py>(
-        &self,
+        &mut self,
         py: Python<'py>,
         q_i: PyReadonlyArray1<'_, f64>,
         p_i: PyReadonlyArray1<'_, f64>,
         neighbour_q: PyReadonlyArray2<'_, f64>,
         neighbour_p: PyReadonlyArray2<'_, f64>,
+        t: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.set_time(t)?;
         let (qi, pi) = (q_i.as_slice()?, p_i.as_slice()?);
         if qi.len() != self.dim || pi.len() != self.dim {
             return Err(PyValueError::new_err(format!(
@@ -347,13 +425,16 @@ impl Controller {
         Ok(u.into_pyarray(py))
     }
 
-    /// Each term's contribution (K, N, D), in the order of the world's terms.
+    /// Each term's contribution (K, N, D), in the order of the world's terms, at time t (s).
+    #[pyo3(signature = (q, p, t = 0.0))]
     fn control_by_term<'py>(
         &mut self,
         py: Python<'py>,
         q: PyReadonlyArray2<'_, f64>,
         p: PyReadonlyArray2<'_, f64>,
+        t: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.set_time(t)?;
         let (qs, ps) = (flat(&q, self.dim, "q")?, flat(&p, self.dim, "p")?);
         let n = qs.len() / self.dim;
         fn by_term<const D: usize>(

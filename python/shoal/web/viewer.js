@@ -59,8 +59,12 @@
     const OBST = DATA.obstacles.map((o) => ({
       centre: o.centre,
       radius: o.radius,
+      views: o.views || null, // outlines relative to the anchor, per view ("xy", "xz"); none: a circle
       track: o.track ? Float64Array.from([].concat(...o.track)) : null,
     }));
+    // exact clearances, precomputed when some obstacle is not a circle (F, N), and the nearest obstacle
+    const CLEAR = DATA.clearance ? decodeFloat32(DATA.clearance.b64, F * N, "clearance") : null;
+    const NEAREST = DATA.clearance ? decodeFloat32(DATA.clearance.nearest_b64, F * N, "nearest") : null;
     const K = OBST.length;
     const moving = OBST.some((o) => o.track);
 
@@ -139,6 +143,12 @@
     }
 
     function clearanceOf(i) {
+      if (CLEAR) {
+        const { f, a } = locate(state.t);
+        const g = Math.min(f + 1, F - 1);
+        const x = CLEAR[f * N + i];
+        return { clearance: a > 0 ? x + a * (CLEAR[g * N + i] - x) : x, obstacle: NEAREST[f * N + i] };
+      }
       let best = Infinity, which = -1;
       for (let k = 0; k < K; k++) {
         let s = 0;
@@ -329,19 +339,39 @@
         }
         ctx.setLineDash([]);
       }
-      // obstacles, to scale, where they are now
-      ctx.fillStyle = "#b8bcc2"; ctx.strokeStyle = "#6b7079"; ctx.lineWidth = 1;
+      // obstacles, to scale, where they are now: a circle, or the parts of their outline in this view
+      const viewName = "xyz"[ax] + "xyz"[ay];
       for (let k = 0; k < K; k++) {
-        ctx.beginPath();
-        this.circle(obsCur[k * D + ax], obsCur[k * D + ay], OBST[k].radius);
-        ctx.fill(); ctx.stroke();
+        const ox = obsCur[k * D + ax], oy = obsCur[k * D + ay];
+        const parts = OBST[k].views ? OBST[k].views[viewName] || [] : [{ circle: [0, 0, OBST[k].radius] }];
+        for (const part of parts) {
+          ctx.fillStyle = "#b8bcc2"; ctx.strokeStyle = "#6b7079"; ctx.lineWidth = 1;
+          ctx.beginPath();
+          if (part.circle) {
+            this.circle(ox + part.circle[0], oy + part.circle[1], part.circle[2]);
+          } else if (part.polygon) {
+            part.polygon.forEach(([u, v], j) => {
+              const x = this.sx(ox + u), y = this.sy(oy + v);
+              if (j === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
+            });
+            ctx.closePath();
+          } else if (part.band) { // the seabed (water above) or the surface (water below), seen from the side
+            const [z, up] = part.band;
+            const y = this.sy(z);
+            const far = up > 0 ? this.h + 10 : -10;
+            ctx.rect(-10, Math.min(y, far), this.w + 20, Math.abs(far - y));
+            ctx.fillStyle = up > 0 ? "rgba(200, 176, 130, 0.55)" : "rgba(190, 214, 235, 0.55)";
+          }
+          ctx.fill(); ctx.stroke();
+        }
       }
       if (K <= 30) {
         ctx.fillStyle = "#3b4048"; ctx.font = "10px system-ui, 'Liberation Sans', sans-serif";
         ctx.textAlign = "center"; ctx.textBaseline = "middle";
         for (let k = 0; k < K; k++) {
           const rpx = OBST[k].radius * this.scale;
-          if (rpx >= 9) ctx.fillText(String(k + 1), this.sx(obsCur[k * D + ax]), this.sy(obsCur[k * D + ay]));
+          const seen = !OBST[k].views || (OBST[k].views[viewName] || []).some((p) => !p.band);
+          if (rpx >= 9 && seen) ctx.fillText(String(k + 1), this.sx(obsCur[k * D + ax]), this.sy(obsCur[k * D + ay]));
         }
       }
     };

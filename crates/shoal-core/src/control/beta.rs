@@ -1,5 +1,9 @@
 //! Olfati-Saber β-agents (Shoal's model §3.4): each obstacle is represented by the virtual agent on its
 //! surface nearest to the AUV, which repels it and damps its velocity component toward the surface.
+//!
+//! The β-agent sits at the closest surface point q̂_k and moves with `p̂_k = v_k + μ_k P_k (p_i − v_k)`,
+//! P_k = I − â_k â_kᵀ the projection on the tangent plane, v_k the obstacle's velocity (zero if fixed) and
+//! μ_k = R_k/ρ_k on discs, spheres and a pillar's side (Olfati-Saber's formula), 1 on every other surface.
 
 use super::{check_positive, check_range, Agent};
 use crate::error::{Error, Result};
@@ -85,13 +89,15 @@ impl PreparedBeta {
         let mut gradient = Vector::ZERO;
         let mut consensus = Vector::ZERO;
         for (_, obstacle) in agent.obstacles() {
-            let (rho, a) = obstacle.offset(qi);
-            if rho == 0.0 {
+            let Some((_, a, q_hat, mu)) = obstacle.beta_point(qi) else {
                 continue;
-            }
-            let mu = obstacle.radius / rho;
-            let q_hat = qi * mu + obstacle.centre * (1.0 - mu);
-            let p_hat = (pi - a * a.dot(pi)) * mu;
+            };
+            let p_hat = if obstacle.moves() {
+                let v = obstacle.velocity;
+                v + (pi - v - a * a.dot(pi - v)) * mu
+            } else {
+                (pi - a * a.dot(pi)) * mu
+            };
             let z = q_hat - qi;
             let n2 = z.norm_squared();
             if n2 >= self.r_prime_squared {

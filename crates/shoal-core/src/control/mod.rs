@@ -18,7 +18,7 @@ pub use target::{ClassicAttraction, Damping, ExponentialAttraction, GammaAgent};
 
 use crate::error::{Error, Result};
 use crate::neighbors::Neighbours;
-use crate::obstacles::{Disc, ObstacleIndex};
+use crate::obstacles::{Obstacle, ObstacleIndex};
 use crate::vector::Vector;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -77,7 +77,7 @@ impl Term {
         }
     }
 
-    fn prepare<const D: usize>(&self, key: &str, obstacles: &[Disc<D>]) -> Result<Prepared> {
+    fn prepare<const D: usize>(&self, key: &str, obstacles: &[Obstacle<D>]) -> Result<Prepared> {
         Ok(match self {
             Term::Formation(t) => {
                 t.validate(key)?;
@@ -128,15 +128,15 @@ impl Term {
 }
 
 impl Prepared {
-    /// How far from obstacle k's centre (m) this term can act on an agent: 0 for terms that ignore
-    /// obstacles, None if unbounded.
-    fn reach<const D: usize>(&self, k: usize, obstacle: &Disc<D>) -> Option<f64> {
+    /// Up to which ρ (m) this term can act on an agent near obstacle k (for a disc, the distance from its
+    /// centre): 0 for terms that ignore obstacles, None if unbounded.
+    fn reach<const D: usize>(&self, k: usize, obstacle: &Obstacle<D>) -> Option<f64> {
         match self {
             Prepared::ExponentialRepulsion(t) => Some(t.reach(k)),
             Prepared::VelocityRepulsion(t) => Some(t.reach(k)),
             Prepared::KhatibRepulsion(t) => Some(t.rho0),
             Prepared::GeCuiRepulsion(t) => Some(t.rho0),
-            Prepared::BetaAgents(t) => Some(obstacle.radius + t.r_prime()),
+            Prepared::BetaAgents(t) => Some(obstacle.r_ref + t.r_prime()),
             Prepared::PaperLiteralRepulsion(_) => None,
             _ => Some(0.0),
         }
@@ -167,7 +167,7 @@ pub struct Agent<'a, const D: usize> {
     pub q: Vector<D>,
     pub p: Vector<D>,
     pub target: Vector<D>,
-    obstacles: &'a [Disc<D>],
+    obstacles: &'a [Obstacle<D>],
     obstacle_ids: &'a [u32],
     positions: &'a [Vector<D>],
     velocities: &'a [Vector<D>],
@@ -184,7 +184,7 @@ impl<'a, const D: usize> Agent<'a, D> {
 
     /// The obstacles that may act on this agent, as `(index, obstacle)` in increasing index order.
     #[inline]
-    pub fn obstacles(&self) -> impl Iterator<Item = (usize, &'a Disc<D>)> + '_ {
+    pub fn obstacles(&self) -> impl Iterator<Item = (usize, &'a Obstacle<D>)> + '_ {
         let all = self.obstacles;
         self.obstacle_ids
             .iter()
@@ -215,14 +215,16 @@ pub struct Controller<const D: usize> {
     terms: Vec<Term>,
     prepared: Vec<Prepared>,
     target: Vector<D>,
-    obstacles: Vec<Disc<D>>,
+    obstacles: Vec<Obstacle<D>>,
     index: ObstacleIndex,
     interaction_range: f64,
+    /// Whether any obstacle moves (then [`Controller::set_time`] moves them).
+    moving: bool,
 }
 
 impl<const D: usize> Controller<D> {
     /// Validates every term; error keys read `terms[k].name`.
-    pub fn new(terms: Vec<Term>, target: Vector<D>, obstacles: Vec<Disc<D>>) -> Result<Self> {
+    pub fn new(terms: Vec<Term>, target: Vector<D>, obstacles: Vec<Obstacle<D>>) -> Result<Self> {
         if !target.is_finite() {
             return Err(Error::invalid(
                 "target.position",
@@ -257,6 +259,7 @@ impl<const D: usize> Controller<D> {
             terms,
             prepared,
             target,
+            moving: obstacles.iter().any(Obstacle::moves),
             obstacles,
             index,
             interaction_range,
@@ -271,8 +274,23 @@ impl<const D: usize> Controller<D> {
         self.target
     }
 
-    pub fn obstacles(&self) -> &[Disc<D>] {
+    pub fn obstacles(&self) -> &[Obstacle<D>] {
         &self.obstacles
+    }
+
+    /// Whether any obstacle moves.
+    pub fn has_moving_obstacles(&self) -> bool {
+        self.moving
+    }
+
+    /// Puts every moving obstacle where it is at time t (s); the index treats them as candidates
+    /// everywhere, so it stays valid.
+    pub fn set_time(&mut self, t: f64) {
+        if self.moving {
+            for o in &mut self.obstacles {
+                o.set_time(t);
+            }
+        }
     }
 
     /// Indices of the obstacles that may act at `q` (all of them when there are few), increasing.
@@ -419,10 +437,12 @@ mod tests {
     /// With many obstacles the index skips those out of reach; the sums must keep the same bits.
     #[test]
     fn obstacle_index_changes_no_bit() {
-        let obstacles: Vec<Disc<2>> = (0..400)
-            .map(|k| Disc {
-                centre: Vector([(k % 20) as f64 * 40.0, (k / 20) as f64 * 40.0]),
-                radius: 2.0 + (k % 3) as f64,
+        let obstacles: Vec<Obstacle<2>> = (0..400)
+            .map(|k| {
+                Obstacle::disc(
+                    Vector([(k % 20) as f64 * 40.0, (k / 20) as f64 * 40.0]),
+                    2.0 + (k % 3) as f64,
+                )
             })
             .collect();
         let terms: Vec<Term> = serde_json::from_str(
@@ -452,6 +472,73 @@ mod tests {
         }
         assert!(
             skipped > 1000 * 390,
+            "the index should skip most obstacles ({skipped})"
+        );
+    }
+
+    /// The same with every 2-D shape, a long wall that spans many cells, and moving obstacles.
+    #[test]
+    fn obstacle_index_changes_no_bit_for_any_shape() {
+        let specs: Vec<String> = (0..200)
+            .map(|k| {
+                let (x, y) = ((k % 20) as f64 * 40.0, (k / 20) as f64 * 40.0);
+                match k % 5 {
+                    0 => format!(r#"{{"type": "disc", "centre": [{x}, {y}], "radius": 3}}"#),
+                    1 => format!(
+                        r#"{{"type": "box", "min": [{x}, {y}], "max": [{}, {}]}}"#,
+                        x + 6.0,
+                        y + 2.0
+                    ),
+                    2 => format!(
+                        r#"{{"type": "polygon", "vertices": [[{x}, {y}], [{}, {y}], [{x}, {}]], "scale": 3}}"#,
+                        x + 8.0,
+                        y + 5.0
+                    ),
+                    3 => format!(
+                        r#"{{"type": "wall", "points": [[{x}, {y}], [{}, {}], [{}, {y}]], "thickness": 1}}"#,
+                        x + 5.0,
+                        y + 5.0,
+                        x + 10.0
+                    ),
+                    _ => format!(
+                        r#"{{"type": "disc", "centre": [{x}, {y}], "radius": 2, "velocity": [1.5, -0.5]}}"#
+                    ),
+                }
+            })
+            .chain([r#"{"type": "wall", "points": [[-5, -5], [800, 400]], "thickness": 2}"#.into()])
+            .collect();
+        let specs: Vec<crate::obstacles::ObstacleSpec> =
+            serde_json::from_str(&format!("[{}]", specs.join(","))).unwrap();
+        let obstacles = crate::obstacles::compile_obstacles::<2>(&specs).unwrap();
+        let terms: Vec<Term> = serde_json::from_str(
+            r#"[{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2},
+                {"type": "velocity_repulsion", "k_v": 4, "gamma": 2, "n": 2},
+                {"type": "khatib_repulsion", "eta": 10, "rho0": 12},
+                {"type": "beta_agents", "c1_beta": 5, "c2_beta": 1, "d_prime": 4.2, "r_prime": 5.04}]"#,
+        )
+        .unwrap();
+        let mut c = Controller::new(terms, Vector([0.0, 0.0]), obstacles).unwrap();
+        let all: Vec<u32> = (0..201).collect();
+        let mut skipped = 0;
+        for t in [0.0, 7.5] {
+            c.set_time(t);
+            for i in 0..2000 {
+                let q = Vector([(i as f64 * 0.3871) % 800.0, (i as f64 * 0.7919) % 400.0]);
+                let p = Vector([1.0, -0.5]);
+                if c.obstacles.iter().any(|o| o.clearance(q) <= 0.0) {
+                    continue;
+                }
+                skipped += all.len() - c.nearby_obstacles(q).len();
+                let mut everything = c.agent(q, p, &[], &[], None);
+                everything.obstacle_ids = &all;
+                assert_eq!(
+                    c.sum_terms(&c.agent(q, p, &[], &[], None)),
+                    c.sum_terms(&everything)
+                );
+            }
+        }
+        assert!(
+            skipped > 2 * 1000 * 150,
             "the index should skip most obstacles ({skipped})"
         );
     }

@@ -1,10 +1,12 @@
 //! Obstacle terms u^o: exponential repulsion and the velocity repulsion F_v (Shoal's model §3.2), and the
-//! classic alternatives of §3.4: Khatib, the paper's literal Eq. 17 and Ge–Cui. ρ_k is the distance
-//! from the obstacle's centre; each term sums over obstacles in their listed order.
+//! classic alternatives of §3.4: Khatib, the paper's literal Eq. 17 and Ge–Cui. ρ_k = max(0, R_k + δ_k)
+//! with δ_k the signed distance to obstacle k's surface and R_k its reference radius (for a disc, the
+//! distance from its centre), and â_k is the surface's outward normal (see [`crate::obstacles`]); each
+//! term sums over obstacles in their listed order.
 
 use super::{check_positive, check_range, Agent};
 use crate::error::{Error, Result};
-use crate::obstacles::Disc;
+use crate::obstacles::Obstacle;
 use crate::potentials::power;
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -20,7 +22,7 @@ pub(crate) struct Profile {
     surface: Vec<f64>,
     /// Beyond `s > cutoff_s[k]` the weight exp(−γ[(ρ/L)^n − (R/L)^n]) is below [`NEGLIGIBLE`].
     cutoff_s: Vec<f64>,
-    /// The same cut-off as a distance from the centre (m).
+    /// The same cut-off as a ρ (m).
     reach: Vec<f64>,
 }
 
@@ -30,16 +32,21 @@ pub const NEGLIGIBLE: f64 = 1e-16;
 
 impl Profile {
     /// L_o,k is `l_o`, or R_k/s_p with s_p = ((n−1)/(γn))^{1/n}, which puts the force peak on the surface.
-    fn new<const D: usize>(l_o: Option<f64>, gamma: f64, n: f64, obstacles: &[Disc<D>]) -> Self {
+    fn new<const D: usize>(
+        l_o: Option<f64>,
+        gamma: f64,
+        n: f64,
+        obstacles: &[Obstacle<D>],
+    ) -> Self {
         let peak_fraction = ((n - 1.0) / (gamma * n)).powf(1.0 / n);
         let lengths: Vec<f64> = obstacles
             .iter()
-            .map(|o| l_o.unwrap_or(o.radius / peak_fraction))
+            .map(|o| l_o.unwrap_or(o.r_ref / peak_fraction))
             .collect();
         let surface: Vec<f64> = obstacles
             .iter()
             .zip(&lengths)
-            .map(|(o, l)| power(o.radius / l, n))
+            .map(|(o, l)| power(o.r_ref / l, n))
             .collect();
         let cutoff_x: Vec<f64> = surface
             .iter()
@@ -91,7 +98,7 @@ impl ExponentialRepulsion {
 
     pub(crate) fn prepare<const D: usize>(
         &self,
-        obstacles: &[Disc<D>],
+        obstacles: &[Obstacle<D>],
     ) -> PreparedExponentialRepulsion {
         PreparedExponentialRepulsion {
             coefficient: self.lambda * self.alpha_o * self.gamma * self.n,
@@ -114,13 +121,13 @@ impl PreparedExponentialRepulsion {
         self.profile.reach[k]
     }
 
-    /// `F = λα_oγn ρ^{n−1} L^{−n} e^{−γ(ρ/L)^n} â = λα_oγn L^{−2} s^{n/2−1} e^{−γ s^{n/2}} (q − o)`.
+    /// `F = λα_oγn ρ^{n−1} L^{−n} e^{−γ(ρ/L)^n} â = λα_oγn L^{−2} s^{n/2−1} e^{−γ s^{n/2}} z`, z = ρ â.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let f = &self.profile;
         let mut u = Vector::ZERO;
         for (k, obstacle) in agent.obstacles() {
-            let z = agent.q - obstacle.centre;
+            let z = obstacle.offset_vector(agent.q);
             let s = z.norm_squared() * f.inv_l2[k];
             if s == 0.0 || s > f.cutoff_s[k] {
                 continue; // at the centre the force is zero (n > 1); beyond the cut-off negligible
@@ -148,8 +155,9 @@ fn check_above_one(key: &str, n: f64) -> Result<()> {
     }
 }
 
-/// `F_v,k = k_v w_k max(0, −p_i·â_k) â_k`, `w_k = min(1, exp(−γ[(ρ_k/L)^n − (R_k/L)^n]))`: pushes back
-/// only while the AUV closes on the obstacle, fully at the surface and fading like the static field.
+/// `F_v,k = k_v w_k max(0, −(p_i − v_k)·â_k) â_k`, `w_k = min(1, exp(−γ[(ρ_k/L)^n − (R_k/L)^n]))`, with
+/// v_k the obstacle's velocity (zero if fixed): pushes back only while the AUV closes on the obstacle,
+/// fully at the surface and fading like the static field.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct VelocityRepulsion {
@@ -177,7 +185,7 @@ impl VelocityRepulsion {
 
     pub(crate) fn prepare<const D: usize>(
         &self,
-        obstacles: &[Disc<D>],
+        obstacles: &[Obstacle<D>],
     ) -> PreparedVelocityRepulsion {
         PreparedVelocityRepulsion {
             k_v: self.k_v,
@@ -199,14 +207,15 @@ impl PreparedVelocityRepulsion {
         self.profile.reach[k]
     }
 
-    /// `F_v = k_v w max(0, −p·â) â = k_v w max(0, −p·(q − o)) (q − o)/ρ²`.
+    /// `F_v = k_v w max(0, −(p − v)·â) â = k_v w max(0, −(p − v)·z) z/ρ²`, z = ρ â.
     #[inline]
     pub fn eval<const D: usize>(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let f = &self.profile;
         let mut u = Vector::ZERO;
         for (k, obstacle) in agent.obstacles() {
-            let z = agent.q - obstacle.centre;
-            let closing = -agent.p.dot(z);
+            let z = obstacle.offset_vector(agent.q);
+            // Relative to a moving obstacle (p − 0 = p: a fixed one keeps its bits).
+            let closing = -(agent.p - obstacle.velocity).dot(z);
             let rho2 = z.norm_squared();
             let s = rho2 * f.inv_l2[k];
             if closing <= 0.0 || rho2 == 0.0 || s > f.cutoff_s[k] {
@@ -226,7 +235,7 @@ impl PreparedVelocityRepulsion {
 pub struct KhatibRepulsion {
     /// Gain η (m³/s²), > 0.
     pub eta: f64,
-    /// Influence distance ρ0 from the centre (m), > 0.
+    /// Influence distance ρ0 (m), > 0: a ρ, so for a disc measured from its centre.
     pub rho0: f64,
 }
 
@@ -289,7 +298,7 @@ impl PaperLiteralRepulsion {
 pub struct GeCuiRepulsion {
     /// Gain η (m^{3−κ}/s²), > 0.
     pub eta: f64,
-    /// Influence distance ρ0 from the centre (m), > 0.
+    /// Influence distance ρ0 (m), > 0: a ρ, so for a disc measured from its centre.
     pub rho0: f64,
     /// Goal-distance exponent κ, > 0.
     pub kappa: f64,
