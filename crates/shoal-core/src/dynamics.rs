@@ -11,7 +11,7 @@
 //!   heading and its vertical speed toward v's, each within its limits. For a small turn this is the
 //!   command split into its tangential part (surge) and normal part (turn, s ψ̇ = u_⊥).
 
-use crate::error::{Error, Result};
+use crate::error::{positive, Error, Result};
 use crate::vector::Vector;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -58,18 +58,6 @@ pub struct SurgeYaw {
     pub depth_rate_max: Option<f64>,
 }
 
-fn check_positive(key: &str, value: f64, unit: &str) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::invalid(
-            key,
-            value,
-            format!("must be a finite number > 0 {unit}"),
-        ))
-    }
-}
-
 /// The compiled vehicle model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Vehicle {
@@ -106,10 +94,10 @@ impl Vehicle {
                     } else {
                         "v_max"
                     };
-                    check_positive(key, v, "m/s")?;
+                    positive(key, v, "m/s")?;
                 }
                 if let Some(a) = d.a_max {
-                    check_positive("vehicle.a_max", a, "m/s²")?;
+                    positive("vehicle.a_max", a, "m/s²")?;
                 }
                 Ok(Vehicle::DoubleIntegrator {
                     v_max,
@@ -125,7 +113,7 @@ impl Vehicle {
                     ));
                 }
                 let depth_rate_max = match (dim, s.depth_rate_max) {
-                    (3, Some(w)) => check_positive("vehicle.depth_rate_max", w, "m/s")?,
+                    (3, Some(w)) => positive("vehicle.depth_rate_max", w, "m/s")?,
                     (3, None) => {
                         return Err(Error::invalid(
                             "vehicle.depth_rate_max",
@@ -143,13 +131,9 @@ impl Vehicle {
                     (_, None) => f64::INFINITY,
                 };
                 Ok(Vehicle::SurgeYaw {
-                    v_max: check_positive("vehicle.v_max", s.v_max, "m/s")?,
-                    a_max: check_positive("vehicle.a_max", s.a_max, "m/s²")?,
-                    turn_rate_max: check_positive(
-                        "vehicle.turn_rate_max",
-                        s.turn_rate_max,
-                        "rad/s",
-                    )?,
+                    v_max: positive("vehicle.v_max", s.v_max, "m/s")?,
+                    a_max: positive("vehicle.a_max", s.a_max, "m/s²")?,
+                    turn_rate_max: positive("vehicle.turn_rate_max", s.turn_rate_max, "rad/s")?,
                     depth_rate_max,
                 })
             }

@@ -34,3 +34,18 @@ impl Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// `value` if it is finite and > 0, else an error at `key` that names the unit (e.g. "m", "m/s").
+pub(crate) fn positive(key: &str, value: f64, unit: &str) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::invalid(
+            key,
+            value,
+            format!("must be a finite number > 0 {unit}")
+                .trim_end()
+                .to_string(),
+        ))
+    }
+}

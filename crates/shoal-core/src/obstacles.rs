@@ -9,7 +9,7 @@
 //!
 //! z is up (3-D): the sea surface is the plane z = 0 and a depth of h m is z = −h.
 
-use crate::error::{Error, Result};
+use crate::error::{positive, Error, Result};
 use crate::grid::{cell_of, hash};
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -705,18 +705,6 @@ fn extremes<const D: usize>(v: &[Vector<D>]) -> (Vector<D>, Vector<D>) {
 
 // ---- compiling the written obstacles ---------------------------------------------------------------------
 
-fn positive(key: &str, value: f64, what: &str) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::invalid(
-            key,
-            value,
-            format!("must be a finite {what} > 0 m"),
-        ))
-    }
-}
-
 fn points<const D: usize>(rows: &[Vec<f64>], key: &str, at_least: usize) -> Result<Vec<Vector<D>>> {
     if rows.len() < at_least {
         return Err(Error::invalid(
@@ -873,7 +861,7 @@ fn compile_one<const D: usize>(spec: &ObstacleSpec, key: &str) -> Result<Obstacl
     let (shape, r_ref, velocity, waypoints) = match spec {
         ObstacleSpec::Disc(s) => {
             let centre = point(&s.centre, "centre")?;
-            let radius = positive(&format!("{key}.radius"), s.radius, "radius")?;
+            let radius = positive(&format!("{key}.radius"), s.radius, "m")?;
             (
                 Shape::Disc { centre, radius },
                 radius,
@@ -884,7 +872,7 @@ fn compile_one<const D: usize>(spec: &ObstacleSpec, key: &str) -> Result<Obstacl
         ObstacleSpec::Pillar(s) => {
             only_in(D, key, "pillar", 3, "; in 2-D use a disc")?;
             let xy = crate::spec::point::<2>(&s.centre, &format!("{key}.centre"))?;
-            let radius = positive(&format!("{key}.radius"), s.radius, "radius")?;
+            let radius = positive(&format!("{key}.radius"), s.radius, "m")?;
             let z_min = s.z_min.unwrap_or(f64::NEG_INFINITY);
             let z_max = s.z_max.unwrap_or(f64::INFINITY);
             for (name, z) in [("z_min", s.z_min), ("z_max", s.z_max)] {
@@ -931,13 +919,13 @@ fn compile_one<const D: usize>(spec: &ObstacleSpec, key: &str) -> Result<Obstacl
         }
         ObstacleSpec::Polygon(s) => {
             only_in(D, key, "polygon", 2, "")?;
-            let scale = positive(&format!("{key}.scale"), s.scale, "scale")?;
+            let scale = positive(&format!("{key}.scale"), s.scale, "m")?;
             (polygon::<D>(s, key)?, scale, &s.velocity, &s.waypoints)
         }
         ObstacleSpec::Wall(s) => {
             only_in(D, key, "wall", 2, "")?;
-            let scale = positive(&format!("{key}.scale"), s.scale, "scale")?;
-            let thickness = positive(&format!("{key}.thickness"), s.thickness, "thickness")?;
+            let scale = positive(&format!("{key}.scale"), s.scale, "m")?;
+            let thickness = positive(&format!("{key}.thickness"), s.thickness, "m")?;
             let key_p = format!("{key}.points");
             let p = points::<D>(&s.points, &key_p, 2)?;
             if let Some(i) = (1..p.len()).find(|&i| p[i] == p[i - 1]) {
@@ -955,13 +943,13 @@ fn compile_one<const D: usize>(spec: &ObstacleSpec, key: &str) -> Result<Obstacl
         }
         ObstacleSpec::Seabed(s) => {
             only_in(D, key, "seabed", 3, "")?;
-            let scale = positive(&format!("{key}.scale"), s.scale, "scale")?;
-            let depth = positive(&format!("{key}.depth"), s.depth, "depth")?;
+            let scale = positive(&format!("{key}.scale"), s.scale, "m")?;
+            let depth = positive(&format!("{key}.depth"), s.depth, "m")?;
             return Ok(Obstacle::fixed(Shape::Plane { z: -depth, up: 1.0 }, scale));
         }
         ObstacleSpec::Surface(s) => {
             only_in(D, key, "surface", 3, "")?;
-            let scale = positive(&format!("{key}.scale"), s.scale, "scale")?;
+            let scale = positive(&format!("{key}.scale"), s.scale, "m")?;
             if !(s.depth.is_finite() && s.depth >= 0.0) {
                 return Err(Error::invalid(
                     format!("{key}.depth"),

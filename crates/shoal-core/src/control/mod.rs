@@ -402,15 +402,7 @@ impl<const D: usize> Controller<D> {
 }
 
 pub(crate) fn check_positive(key: &str, name: &str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(
-            format!("{key}.{name}"),
-            value,
-            "must be a finite number > 0",
-        ))
-    }
+    crate::error::positive(&format!("{key}.{name}"), value, "").map(|_| ())
 }
 
 pub(crate) fn check_range(key: &str, name: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
