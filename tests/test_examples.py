@@ -10,7 +10,7 @@ import shoal
 from shoal import io, reference, view
 from shoal.plot import obstacle_outline, tracks_figure, xy_figure
 
-EXAMPLES = ("paper-3d", "pillars", "harbour-walls", "ship-crossing", "seabed-3d")
+EXAMPLES = ("paper-3d", "pillars", "harbour-walls", "ship-crossing", "seabed-3d", "paper-current")
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
-"""Tests of shoal.reference, the NumPy transcription of MODEL.md.
+"""Tests of shoal.reference, the NumPy transcription of docs/model.md.
 
 These tests check three things:
-* every test vector in MODEL.md §5, plus the derived values of §4, the §7.18 arrival times and
+* every test vector in docs/model.md §5, plus the derived values of §4, the §7.18 arrival times and
   the §8 local minima;
 * that every conservative field equals minus the finite-difference gradient of its potential;
 * the invariants of the formation term and the exact behaviour of the integrator.
@@ -210,7 +210,7 @@ def test_classic_repulsions_table():
     s = ref.paper_literal_repulsion(q, obstacles, goal, {"type": "paper_literal_repulsion", "eta": 1.0})
     g = ref.ge_cui_repulsion(q, obstacles, goal,
                              {"type": "ge_cui_repulsion", "eta": 1.0, "rho0": 10.0, "kappa": 2.0})
-    # Compare at the precision printed in MODEL.md (half a unit of the last digit).
+    # Compare at the precision printed in docs/model.md (half a unit of the last digit).
     np.testing.assert_allclose(k[0], [0.0024, 0.0032], rtol=0, atol=5e-5)
     np.testing.assert_allclose(s[0], [0.003014, 0.003630], rtol=0, atol=5e-7)
     np.testing.assert_allclose(g[0], [0.274, 0.332], rtol=0, atol=5e-4)

@@ -28,6 +28,8 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     - ``path_length_m`` (N,), ``control_effort_m2_s3`` (N,): Σ‖u‖²·dt.
     - ``max_components``, ``final_components``: connected components of the proximity graph.
     - ``final_deviation_energy_m2``: Olfati-Saber's lattice deviation energy at the last frame.
+    - with ``[controller.escape]`` only: ``stalls_detected`` and ``escapes_used`` (N,) per AUV, and their
+      totals ``stalls_total``, ``escapes_total``.
     """
     arrival = [_finite(a) for a in raw["arrival_time"]]
     clearance = raw["min_clearance"]
@@ -37,6 +39,14 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     components = raw["series_components"]
     deviation = raw["series_deviation_energy"]
     arrived = sum(a is not None for a in arrival)
+    escape = {}
+    if "stalls" in raw:
+        escape = {
+            "stalls_detected": [int(x) for x in raw["stalls"]],
+            "escapes_used": [int(x) for x in raw["escapes"]],
+            "stalls_total": int(np.sum(raw["stalls"])),
+            "escapes_total": int(np.sum(raw["escapes"])),
+        }
     return {
         "scenario": scenario.name,
         "n_agents": len(arrival),
@@ -64,4 +74,5 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         "max_components": int(components.max()) if len(components) else None,
         "final_components": int(components[-1]) if len(components) else None,
         "final_deviation_energy_m2": _finite(deviation[-1]) if len(deviation) else None,
+        **escape,
     }

@@ -481,12 +481,38 @@ def _draw_tracks(ax: Axes, run: Any, *, set_limits: bool = True, view: tuple[int
         xlim, ylim = _padded(_extent(run, a, b))
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
+    if view == (0, 1):
+        _draw_current(ax, run, xy)
     ax.set_xlabel(f"{_AXES[a]} (m)")
     ax.set_ylabel(f"{_AXES[b]} (m)" + (", up (surface z = 0)" if b == 2 else ""))
     ax.tick_params(direction="in", top=True, right=True)
     ax.grid(True, color="0.9", linewidth=0.6, zorder=0)
     ax.set_axisbelow(True)
     return handles if n <= MAX_LEGEND_AUVS else []
+
+
+def _draw_current(ax: Axes, run: Any, xy: np.ndarray) -> None:
+    """The ocean current, if the run has one, as light arrows on a 15 × 15 grid over the top view at its
+    start (at the swarm's mean starting depth in 3-D); the key gives the arrow of the largest speed."""
+    scenario = getattr(run, "scenario", None)
+    if getattr(scenario, "current", None) is None:
+        return
+    from shoal.reference import current_velocity
+
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    X, Y = np.meshgrid(np.linspace(x0, x1, 17)[1:-1], np.linspace(y0, y1, 17)[1:-1])
+    points = np.stack([X.ravel(), Y.ravel()], axis=1)
+    if scenario.dim == 3:
+        depth = float(np.nanmean(_xy3(run)[0, :, 2]))
+        points = np.column_stack([points, np.full(len(points), depth)])
+    c = current_velocity(points, scenario.world()["current"], 0.0)
+    speed = float(np.hypot(c[:, 0], c[:, 1]).max())
+    if not speed > 0:
+        return
+    arrows = ax.quiver(points[:, 0], points[:, 1], c[:, 0], c[:, 1], color="#5b8db8", alpha=0.55, zorder=1,
+                       angles="xy", width=0.0035, gid="current")
+    ax.quiverkey(arrows, 0.83, 1.02, speed, f"current {speed:.2g} m/s", labelpos="E", coordinates="axes",
+                 fontproperties={"size": 7})
 
 
 def tracks_figure(run: Any, ax: Axes | None = None) -> Figure:

@@ -1,8 +1,8 @@
 """NumPy reference implementation of the Shoal model (the test oracle).
 
-This module is a line-by-line transcription of ``MODEL.md`` and is meant to be
+This module is a line-by-line transcription of Shoal's model (docs/model.md) and is meant to be
 read beside it. Each function implements one formula and its docstring names
-the MODEL.md section. It aims to be obviously correct, not fast. Pairs are
+the section of docs/model.md. It aims to be obviously correct, not fast. Pairs are
 dense O(N^2) and obstacles dense O(N M). The Rust engine (``shoal._core``) is
 tested against it.
 
@@ -12,7 +12,7 @@ Conventions
 * ``q``, ``p``: positions and velocities, float arrays of shape ``(N, D)``
   (D = 2, or 3 where a formula allows it). Forces and controls are ``(N, D)``.
 * ``term``: one entry of ``spec["terms"]``, a dict whose field names are the
-  ones in the interface note (``c1_alpha``, ``lambda``, ``l_g``, ...).
+  ones in the world description (shoal.Scenario.world) (``c1_alpha``, ``lambda``, ``l_g``, ...).
 * ``obstacles``: a list of obstacle dicts as in a world description, e.g.
   ``{"type": "disc", "centre": [...], "radius": R}`` (in 3-D a "disc" is a ball), ``box``,
   ``polygon``, ``wall``, ``pillar``, ``seabed``, ``surface`` (docs/obstacles.md). Term functions
@@ -31,6 +31,7 @@ Rust build. It needs SciPy only for psi_alpha.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any, Mapping, Sequence
 
@@ -57,7 +58,7 @@ __all__ = [
     "beta_agents",
     "DEFAULT_SCALE", "reference_radius", "obstacle_anchor", "obstacle_motion", "obstacle_at", "obstacles_at", "closest",
     "winding_number",
-    "control", "initial_headings", "vehicle_step", "simulate",
+    "control", "initial_headings", "vehicle_step", "current_velocity", "gridded_velocity", "escape_state", "escape_update", "simulate",
     "paper_initial_state", "decelerate_b", "decelerate_c", "r1_spec",
     "PAPER_OBSTACLE_CENTRES", "PAPER_VX0", "PAPER_VY0", "R1_DURATION",
 ]
@@ -866,12 +867,12 @@ def beta_agents(q: np.ndarray, p: np.ndarray, obstacles: Obstacles, term: Term) 
 # ---------------------------------------------------------------------------
 
 def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: Term,
-                  obstacles: Obstacles) -> np.ndarray:
-    """Compute one term's contribution to u, dispatching on term["type"] (interface note). (N, D).
+                  obstacles: Obstacles, goals: np.ndarray | None = None) -> np.ndarray:
+    """Compute one term's contribution to u, dispatching on term["type"] (the world description). (N, D).
 
     `obstacles` are where they are at the time of evaluation (obstacles_at)."""
     kind = term["type"]
-    goal = spec.get("target", {}).get("position")
+    goal = spec.get("target", {}).get("position") if goals is None else goals
     if kind == "formation":
         return formation(q, p, term)
     if kind == "exponential_attraction":
@@ -897,9 +898,11 @@ def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: T
     raise ValueError(f"unknown term type {kind!r}")
 
 
-def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.0) -> np.ndarray:
+def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.0,
+            goals: np.ndarray | None = None) -> np.ndarray:
     """Compute u_i as the sum of spec["terms"] in list order (§3, Eq. 1), with the obstacles where they
-    are at time t (s). Returns (N, D), m/s^2.
+    are at time t (s). Returns (N, D), m/s^2. goals (N, D), if given, replaces the target per agent
+    (an escape's sub-goals, see escape_update).
 
     Eq. 1 reads u = u^alpha + u^o + u^gamma.
     """
@@ -908,8 +911,65 @@ def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.
     obstacles = obstacles_at(spec.get("obstacles", []), t, q.shape[-1])
     u = np.zeros_like(q)
     for term in spec.get("terms", []):
-        u = u + _term_control(q, p, spec, term, obstacles)
+        u = u + _term_control(q, p, spec, term, obstacles, goals)
     return u
+
+
+def escape_update(state: dict[str, np.ndarray], q: np.ndarray, p: np.ndarray, u: np.ndarray,
+                  spec: Mapping[str, Any], t: float) -> None:
+    """One step of stall detection and escape (docs/escape.md), in place on `state` (from escape_state).
+
+    For each AUV in index order: while escaping, count the step and end the escape once ||q - s|| <= reach
+    or escape_steps dt >= duration. Otherwise count consecutive steps with ||q - g|| > R_safe,
+    ||p|| < v_stall and ||u|| < f_stall; when slow_steps dt first reaches tau, a stall is detected (once per stall);
+    with strategy sub_goal the AUV then escapes toward s = q + L t_hat, t_hat the horizontal unit normal
+    to g - q (left, (-y, x)) flipped to point away from the anchor of the obstacle of least clearance.
+    """
+    e = spec["escape"]
+    dt = float(spec["dt"])
+    dim = q.shape[1]
+    g = np.asarray(spec["target"]["position"], dtype=float)
+    obstacles = obstacles_at(spec.get("obstacles", []), t, dim)
+    for i in range(len(q)):
+        if state["escaping"][i]:
+            state["escape_steps"][i] += 1
+            if np.linalg.norm(q[i] - state["goals"][i]) <= e["reach"] or state["escape_steps"][i] * dt >= e["duration"]:
+                state["escaping"][i] = False
+                state["goals"][i] = g
+            continue
+        slow = (np.linalg.norm(q[i] - g) > spec["target"]["safe_radius"] and np.linalg.norm(p[i]) < e["v_stall"]
+                and np.linalg.norm(u[i]) < e["f_stall"])
+        state["slow_steps"][i] = state["slow_steps"][i] + 1 if slow else 0
+        if state["slow_steps"][i] * dt < e["tau"] or (state["slow_steps"][i] - 1) * dt >= e["tau"]:
+            continue  # a stall counts once, at the step its duration first reaches tau
+        state["stalls"][i] += 1
+        if e.get("strategy", "sub_goal") == "none":
+            continue
+        state["slow_steps"][i] = 0
+        to_goal = g - q[i]
+        horizontal = math.hypot(to_goal[0], to_goal[1])
+        side = np.zeros(dim)
+        if horizontal > 0:
+            side[0], side[1] = -to_goal[1] / horizontal, to_goal[0] / horizontal
+        else:
+            side[0] = 1.0
+        if obstacles:
+            clear = [float(closest(q[i:i + 1], ob)[0][0]) for ob in obstacles]
+            anchor = obstacle_anchor(obstacles[int(np.argmin(clear))], dim)
+            away = q[i] - anchor
+            if side[0] * away[0] + side[1] * away[1] < 0:
+                side = -side
+        state["goals"][i] = q[i] + e["distance"] * side
+        state["escaping"][i] = True
+        state["escape_steps"][i] = 0
+        state["escapes"][i] += 1
+
+
+def escape_state(n: int, spec: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The initial escape state of n AUVs: every goal the target, no stall, no escape."""
+    g = np.asarray(spec["target"]["position"], dtype=float)
+    return {"goals": np.tile(g, (n, 1)), "escaping": np.zeros(n, bool), "slow_steps": np.zeros(n, int),
+            "escape_steps": np.zeros(n, int), "stalls": np.zeros(n, int), "escapes": np.zeros(n, int)}
 
 
 def _shorten(v: np.ndarray, limit: float | None) -> np.ndarray:
@@ -966,6 +1026,78 @@ def vehicle_step(q: np.ndarray, p: np.ndarray, heading: np.ndarray, u: np.ndarra
     return q + dt * p, p, heading
 
 
+def _locate(axis: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cell index i (axis[i] <= x <= axis[i+1], x clamped to the axis' range) and weight toward axis[i+1]."""
+    x = np.clip(x, axis[0], axis[-1])
+    if len(axis) == 1:
+        return np.zeros(np.shape(x), dtype=int), np.zeros(np.shape(x))
+    i = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
+    return i, (x - axis[i]) / (axis[i + 1] - axis[i])
+
+
+def gridded_velocity(q: np.ndarray, current: Mapping[str, Any], t: float) -> np.ndarray:
+    """A gridded current at q (N, D) and time t (s): multilinear in space between the samples around q,
+    linear in time; q and t clamped to the grid's range."""
+    q = np.asarray(q, dtype=float)
+    n, dim = q.shape
+    axes = [np.asarray(a, dtype=float) for a in current["axes"]]
+    times = np.asarray(current["times"], dtype=float)
+    values = np.asarray(current["values"], dtype=float).reshape((len(times), *[len(a) for a in axes], dim))
+    cells = [_locate(a, q[:, k]) for k, a in enumerate(axes)]
+    k, s = _locate(times, np.array(t))
+
+    def at(step):
+        out = np.zeros((n, dim))
+        for corner in itertools.product((0, 1), repeat=dim):
+            weight = np.ones(n)
+            index = [np.full(n, step)]
+            for (i, w), up in zip(cells, corner):
+                weight = weight * (w if up else 1.0 - w)
+                index.append(i + up)
+            out += weight[:, None] * values[tuple(index)]
+        return out
+
+    now = at(int(k))
+    return now if s == 0.0 else (1.0 - s) * now + s * at(int(k) + 1)
+
+
+def current_velocity(q: np.ndarray, current: Mapping[str, Any] | None, t: float = 0.0) -> np.ndarray | None:
+    """The water velocity c(q, t) (N, D) in m/s of spec["current"] at positions q (N, D) in m and time t
+    (s); None in still water (docs/currents.md).
+
+    uniform: c = velocity. shear: c = velocity + gradient (q[axis] - origin).
+    vortex (vertical axis through centre, r the horizontal distance to it, c = (v_theta/r) (-y, x, 0)):
+    lamb_oseen v_theta = Gamma/(2 pi r) (1 - exp(-r^2/r_c^2)); rankine v_theta = Gamma r/(2 pi r_c^2) for
+    r <= r_c, Gamma/(2 pi r) beyond; c = 0 on the axis. gridded: see gridded_velocity.
+    """
+    if current is None:
+        return None
+    if current["type"] == "gridded":
+        return gridded_velocity(q, current, t)
+    q = np.asarray(q, dtype=float)
+    kind = current["type"]
+    if kind == "uniform":
+        return np.broadcast_to(np.asarray(current["velocity"], dtype=float), q.shape).copy()
+    if kind == "shear":
+        offset = q[:, current["axis"]] - current.get("origin", 0.0)
+        return np.asarray(current["velocity"], dtype=float) + np.asarray(current["gradient"], dtype=float) * offset[:, None]
+    if kind == "vortex":
+        centre = np.asarray(current["centre"], dtype=float)
+        x, y = q[:, 0] - centre[0], q[:, 1] - centre[1]
+        r2 = x * x + y * y
+        gamma, rc = current["circulation"], current["core_radius"]
+        safe = np.where(r2 == 0.0, 1.0, r2)
+        if current.get("profile", "lamb_oseen") == "lamb_oseen":
+            omega = gamma / (2.0 * np.pi * safe) * (1.0 - np.exp(-safe / (rc * rc)))
+        else:
+            omega = np.where(safe <= rc * rc, gamma / (2.0 * np.pi * rc * rc), gamma / (2.0 * np.pi * safe))
+        omega = np.where(r2 == 0.0, 0.0, omega)
+        c = np.zeros_like(q)
+        c[:, 0], c[:, 1] = -omega * y, omega * x
+        return c
+    raise ValueError(f"unknown current type {kind!r}")
+
+
 def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int,
              record_every: int = 1) -> dict[str, np.ndarray]:
     """Integrate the vehicles under the control law for `steps` steps (§2).
@@ -973,10 +1105,15 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
     Each step: u_k = u(q_k, p_k) with the obstacles at t_k = k dt; then (q, p) move by vehicle_step
     with spec["vehicle"] (default: the double integrator, p_{k+1} = p_k + dt u_k, then, if
     spec["v_max"] is set, p_{k+1} <- v_max p_{k+1}/||p_{k+1}|| where ||p_{k+1}|| > v_max, then
-    q_{k+1} = q_k + dt p_{k+1}). Frames are kept at steps 0, k, 2k, ... <= steps (k = record_every).
+    q_{k+1} = q_k + dt p_{k+1}). With spec["current"], p is the velocity through the water and the
+    step then adds the drift: q_{k+1} <- q_{k+1} + dt c(q_k). Frames are kept at steps 0, k, 2k, ... <= steps (k = record_every).
     Each frame holds q, p and u = u(q, p) at that frame's state.
 
-    Returns a dict with "t" (T,) in s and "q", "p", "u" (T, N, D).
+    With spec["escape"], after u_k the stall detection and escape advance (escape_update) and the next
+    controls use its goals.
+
+    Returns a dict with "t" (T,) in s and "q", "p", "u" (T, N, D) (and, with spec["escape"], "stalls"
+    and "escapes" (N,), the counts at the end).
     """
     if record_every < 1:
         raise ValueError("record_every must be >= 1")
@@ -990,14 +1127,22 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
     out = {key: np.empty((len(frames),) + q.shape) for key in ("q", "p", "u")}
     out["t"] = np.array(frames, dtype=float) * dt
     frame = 0
+    escape = escape_state(len(q), spec) if spec.get("escape") else None
     for k in range(steps + 1):
-        u = control(q, p, spec, k * dt)
+        u = control(q, p, spec, k * dt, None if escape is None else escape["goals"])
+        if escape is not None:
+            escape_update(escape, q, p, u, spec, k * dt)
         if k % record_every == 0:
             out["q"][frame], out["p"][frame], out["u"][frame] = q, p, u
             frame += 1
         if k == steps:
             break
+        drift = current_velocity(q, spec.get("current"), k * dt)
         q, p, heading = vehicle_step(q, p, heading, u, dt, vehicle, v_max)
+        if drift is not None:
+            q = q + dt * drift
+    if escape is not None:
+        out["stalls"], out["escapes"] = escape["stalls"], escape["escapes"]
     return out
 
 

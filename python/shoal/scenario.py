@@ -19,7 +19,9 @@ import tomlkit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from shoal import _core
+from shoal.currents import Current
 from shoal.errors import ScenarioError
+from shoal.escape import Escape
 from shoal.obstacles import Obstacle
 from shoal.terms import Term
 from shoal.vehicles import DoubleIntegrator, Vehicle
@@ -131,6 +133,7 @@ def _jitter_noise(seed: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.nda
 
 class ControllerSpec(_Model):
     terms: list[Term] = Field(description="u_i = sum of the terms, in this order")
+    escape: Escape | None = Field(None, description="see shoal.escape: stall detection and escape from local minima; none: off")
 
 
 class Scenario(_Model):
@@ -147,6 +150,7 @@ class Scenario(_Model):
     agents: Agents
     vehicle: Vehicle = Field(default_factory=DoubleIntegrator, description="see shoal.vehicles; default: the paper's")
     controller: ControllerSpec
+    current: Current | None = Field(None, description="see shoal.currents: uniform, shear or vortex; none: still water")
     provenance: dict[str, Provenance] = Field(
         default_factory=dict,
         description="where each value comes from: the paper, this project's assumption, tuning, or derived",
@@ -182,6 +186,10 @@ class Scenario(_Model):
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as e:
             raise ScenarioError(str(path), None, None, f"not valid TOML: {e}") from None
+        current = data.get("current")
+        if (isinstance(current, dict) and current.get("type") == "gridded" and isinstance(current.get("file"), str)
+                and not Path(current["file"]).is_absolute()):  # a gridded current's file is relative to the scenario's
+            data["current"] = {**current, "file": str((path.parent / current["file"]).resolve())}
         return cls.from_dict(data, source=str(path))
 
     @classmethod
@@ -223,6 +231,11 @@ class Scenario(_Model):
             )
         if self.seed < 0 and (self.agents.position_jitter > 0 or self.agents.velocity_jitter > 0):
             raise ScenarioError(source, "seed", self.seed, "must be ≥ 0 when agents.position_jitter or agents.velocity_jitter is set")
+        if self.current is not None and self.current.type == "gridded":
+            try:
+                self.current.grid(d)
+            except (OSError, KeyError, ValueError) as e:
+                raise ScenarioError(source, "current.file", self.current.file, f"cannot be read as a gridded current: {e}") from None
         q, p = self.initial_state()
         try:
             _core.validate(self.world_json(), q, p)
@@ -251,7 +264,7 @@ class Scenario(_Model):
 
     def world(self) -> dict[str, Any]:
         """The world description the engine and :mod:`shoal.reference` consume."""
-        return {
+        world = {
             "dim": self.dim,
             "dt": self.integrator.dt,
             "v_max": self.integrator.v_max,
@@ -260,6 +273,14 @@ class Scenario(_Model):
             "obstacles": [o.model_dump(exclude_none=True) for o in self.obstacles],
             "terms": [t.model_dump(by_alias=True) for t in self.controller.terms],
         }
+        if self.controller.escape is not None:
+            world["escape"] = self.controller.escape.model_dump()
+        if self.current is not None:
+            if self.current.type == "gridded":
+                world["current"] = self.current.grid(self.dim)
+            else:
+                world["current"] = self.current.model_dump()
+        return world
 
     def world_json(self) -> str:
         return json.dumps(self.world())
@@ -325,7 +346,8 @@ def _fill(container: Any, data: dict[str, Any], prefix: str, provenance: dict[st
 
 def engine_key(key: str) -> str:
     """Maps an engine error key (world description) to the scenario key it came from."""
-    for engine, scenario in (("terms", "controller.terms"), ("dt", "integrator.dt"), ("v_max", "integrator.v_max")):
+    for engine, scenario in (("terms", "controller.terms"), ("dt", "integrator.dt"), ("v_max", "integrator.v_max"),
+                             ("escape", "controller.escape")):
         if key == engine or key.startswith(engine + "[") or key.startswith(engine + "."):
             return scenario + key[len(engine) :]
     return key

@@ -31,8 +31,10 @@
 //! ```
 
 pub mod control;
+pub mod current;
 pub mod dynamics;
 pub mod error;
+pub mod escape;
 mod grid;
 pub mod metrics;
 pub mod neighbors;

@@ -3,10 +3,12 @@
 
 use crate::control::{Scratch, Term};
 use crate::error::{Error, Result};
+use crate::escape::Escape;
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
 use crate::neighbors::{CellList, Neighbours};
 use crate::spec::World;
 use crate::vector::Vector;
+use rayon::prelude::*;
 
 /// Recorded frames, flat and row-major: `q`, `p`, `u` have shape (frames, N, D), `t` and `step` (frames,);
 /// `obstacles` (frames, M, D) holds every obstacle's anchor (m) when some obstacle moves, else nothing.
@@ -63,6 +65,10 @@ pub struct Simulation<const D: usize> {
     u: Vec<Vector<D>>,
     /// Headings (rad) of surge-yaw vehicles; empty for the double integrator.
     heading: Vec<f64>,
+    /// The current's drift velocity c(q_k) (m/s) at the start of a step; empty in still water.
+    drift: Vec<Vector<D>>,
+    /// Stall detection and escape, if the world has it.
+    escape: Option<Escape<D>>,
     step: u64,
     cells: CellList,
     neighbours: Neighbours,
@@ -90,6 +96,10 @@ impl<const D: usize> Simulation<D> {
             .vehicle
             .initial_headings(&q, &p, world.controller.target())?;
         let n = q.len();
+        let escape = match &world.escape {
+            Some(e) => Some(Escape::new(e, n, world.controller.target())?),
+            None => None,
+        };
         let lattice_spacing = world.controller.terms().iter().find_map(|t| match t {
             Term::Formation(f) => Some(f.d),
             _ => None,
@@ -100,6 +110,8 @@ impl<const D: usize> Simulation<D> {
             q,
             p,
             heading,
+            drift: Vec::new(),
+            escape,
             step: 0,
             cells: CellList::default(),
             neighbours: Neighbours::default(),
@@ -146,6 +158,11 @@ impl<const D: usize> Simulation<D> {
         &self.neighbours
     }
 
+    /// Stalls detected and escapes begun per AUV, when the world detects stalls.
+    pub fn escape(&self) -> Option<&Escape<D>> {
+        self.escape.as_ref()
+    }
+
     pub fn metrics(&self) -> &Metrics {
         &self.metrics
     }
@@ -162,13 +179,26 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self) {
         let range = self.proximity_range();
         self.cells.build(&self.q, range, &mut self.neighbours);
-        self.world.controller.control(
+        self.world.controller.control_toward(
             &self.q,
             &self.p,
             &self.neighbours,
             &mut self.scratch,
+            self.escape.as_ref().map(Escape::goals),
             &mut self.u,
         );
+        if let Some(escape) = &mut self.escape {
+            let c = &self.world.controller;
+            escape.update(
+                &self.q,
+                &self.p,
+                &self.u,
+                c.target(),
+                self.world.safe_radius,
+                c.obstacles(),
+                self.world.dt,
+            );
+        }
         let t = self.time();
         self.metrics
             .observe_state(&self.world, t, &self.q, &self.neighbours);
@@ -204,6 +234,20 @@ impl<const D: usize> Simulation<D> {
             self.record(frames);
         }
         for _ in 0..steps {
+            if let Some(current) = &self.world.current {
+                let t = self.time();
+                if self.q.len() >= crate::control::PARALLEL_MIN_AGENTS {
+                    self.q
+                        .par_iter()
+                        .with_min_len(256)
+                        .map(|&qi| current.velocity(qi, t))
+                        .collect_into_vec(&mut self.drift);
+                } else {
+                    self.drift.clear();
+                    self.drift
+                        .extend(self.q.iter().map(|&qi| current.velocity(qi, t)));
+                }
+            }
             self.world.vehicle.step(
                 &mut self.q,
                 &mut self.p,
@@ -211,6 +255,12 @@ impl<const D: usize> Simulation<D> {
                 &self.u,
                 self.world.dt,
             );
+            if self.world.current.is_some() {
+                let dt = self.world.dt;
+                for (qi, &ci) in self.q.iter_mut().zip(&self.drift) {
+                    *qi += ci * dt;
+                }
+            }
             self.metrics.observe_step(self.world.dt, &self.p, &self.u);
             self.step += 1;
             let t = self.time();

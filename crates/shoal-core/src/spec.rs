@@ -1,8 +1,10 @@
 //! World descriptions as data (JSON, as written by Shoal's scenario layer) and their validation.
 
 use crate::control::{Controller, Term};
+use crate::current::{Current, CurrentSpec};
 use crate::dynamics::{Vehicle, VehicleSpec};
 use crate::error::{Error, Result};
+use crate::escape::{Escape, EscapeSpec};
 use crate::obstacles::{compile_obstacles, ObstacleSpec};
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -34,6 +36,12 @@ pub struct WorldSpec {
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
     pub terms: Vec<Term>,
+    /// An ocean current that drifts the AUVs (see [`crate::current`]); absent: still water.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<CurrentSpec>,
+    /// Stall detection and escape from local minima (see [`crate::escape`]); absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub escape: Option<EscapeSpec>,
 }
 
 impl WorldSpec {
@@ -49,6 +57,10 @@ pub struct World<const D: usize> {
     pub vehicle: Vehicle,
     pub safe_radius: f64,
     pub controller: Controller<D>,
+    /// The water's velocity field, if any.
+    pub current: Option<Current<D>>,
+    /// Stall detection and escape, validated.
+    pub escape: Option<EscapeSpec>,
 }
 
 impl<const D: usize> World<D> {
@@ -78,7 +90,13 @@ impl<const D: usize> World<D> {
         }
         let target = point::<D>(&spec.target.position, "target.position")?;
         let obstacles = compile_obstacles::<D>(&spec.obstacles)?;
+        let current = spec.current.as_ref().map(Current::new).transpose()?;
+        if let Some(e) = &spec.escape {
+            Escape::new(e, 0, target)?;
+        }
         Ok(World {
+            current,
+            escape: spec.escape.clone(),
             dt: spec.dt,
             vehicle,
             safe_radius: spec.target.safe_radius,

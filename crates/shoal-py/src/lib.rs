@@ -174,7 +174,13 @@ impl Simulation {
     /// The run's measures so far (see shoal-core `Metrics`), as NumPy arrays and floats.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let m = with_sim!(&self.inner, s => s.metrics().clone());
+        let escape =
+            with_sim!(&self.inner, s => s.escape().map(|e| (e.stalls.clone(), e.escapes.clone())));
         let out = PyDict::new(py);
+        if let Some((stalls, escapes)) = escape {
+            out.set_item("stalls", stalls.into_pyarray(py))?;
+            out.set_item("escapes", escapes.into_pyarray(py))?;
+        }
         out.set_item(
             "min_clearance",
             m.per_agent(|a| a.min_clearance).into_pyarray(py),

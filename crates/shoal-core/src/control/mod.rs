@@ -357,6 +357,20 @@ impl<const D: usize> Controller<D> {
         scratch: &mut Scratch<D>,
         u: &mut [Vector<D>],
     ) {
+        self.control_toward(q, p, neighbours, scratch, None, u);
+    }
+
+    /// As [`Controller::control`], with each agent's own goal `goals[i]` (m) in place of the target for
+    /// the terms that pull toward it (an escape's sub-goal); `None`: the target for every agent.
+    pub fn control_toward(
+        &self,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        neighbours: &Neighbours,
+        scratch: &mut Scratch<D>,
+        goals: Option<&[Vector<D>]>,
+        u: &mut [Vector<D>],
+    ) {
         // With one formation term, its pair parts are computed once per unordered pair (same bits).
         let mut formations = self.prepared.iter().filter_map(|t| match t {
             Prepared::Formation(f) => Some(f),
@@ -371,6 +385,9 @@ impl<const D: usize> Controller<D> {
         };
         let one = |(i, ui): (usize, &mut Vector<D>)| {
             let mut agent = self.agent(q[i], p[i], q, p, Some(neighbours.of(i)));
+            if let Some(goals) = goals {
+                agent.target = goals[i];
+            }
             if let Some(parts) = shared {
                 agent.pair_parts = Some(&parts[neighbours.offset(i)..neighbours.offset(i + 1)]);
             }
