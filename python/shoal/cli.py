@@ -28,9 +28,10 @@ def _fmt(x: float | None, digits: int = 2) -> str:
 
 def summary_table(runs) -> Table:
     table = Table(title="Shoal runs")
-    for column in ("scenario", "AUVs", "arrived", "last arrival (s)", "min clearance (m)", "min separation (m)",
-                   "components (max)"):
-        table.add_column(column, justify="left" if column == "scenario" else "right")
+    table.add_column("scenario", no_wrap=True)
+    for column in ("AUVs", "arrived", "last in (s)", "clearance (m)", "separation (m)", "groups"):
+        table.add_column(column, justify="right", max_width=11)
+    table.caption = "clearance, separation: minima over the run; groups: most proximity-graph components at once"
     for run in runs:
         m = run.metrics
         table.add_row(
