@@ -30,6 +30,9 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     - ``final_deviation_energy_m2``: Olfati-Saber's lattice deviation energy at the last frame.
     - with ``[controller.escape]`` only: ``stalls_detected`` and ``escapes_used`` (N,) per AUV, and their
       totals ``stalls_total``, ``escapes_total``.
+    - with ``[acoustic]`` only: ``messages_sent`` (N,) by sender, ``messages_received`` and ``messages_lost``
+      (N,) by receiver, and their totals ``messages_sent_total``, ``messages_received_total``,
+      ``messages_lost_total`` (sent − received − lost are still in flight at the end).
     """
     arrival = [_finite(a) for a in raw["arrival_time"]]
     clearance = raw["min_clearance"]
@@ -47,6 +50,11 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
             "stalls_total": int(np.sum(raw["stalls"])),
             "escapes_total": int(np.sum(raw["escapes"])),
         }
+    acoustic = {}
+    if "messages_sent" in raw:
+        for key in ("messages_sent", "messages_received", "messages_lost"):
+            acoustic[key] = [int(x) for x in raw[key]]
+            acoustic[key + "_total"] = int(np.sum(raw[key]))
     return {
         "scenario": scenario.name,
         "n_agents": len(arrival),
@@ -75,4 +83,5 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         "final_components": int(components[-1]) if len(components) else None,
         "final_deviation_energy_m2": _finite(deviation[-1]) if len(deviation) else None,
         **escape,
+        **acoustic,
     }

@@ -59,6 +59,7 @@ __all__ = [
     "DEFAULT_SCALE", "reference_radius", "obstacle_anchor", "obstacle_motion", "obstacle_at", "obstacles_at", "closest",
     "winding_number",
     "control", "initial_headings", "vehicle_step", "current_velocity", "gridded_velocity", "escape_state", "escape_update", "simulate",
+    "splitmix64", "acoustic_uniform", "acoustic_normal", "acoustic_state", "acoustic_update",
     "paper_initial_state", "decelerate_b", "decelerate_c", "r1_spec",
     "PAPER_OBSTACLE_CENTRES", "PAPER_VX0", "PAPER_VY0", "R1_DURATION",
 ]
@@ -899,10 +900,12 @@ def _term_control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], term: T
 
 
 def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.0,
-            goals: np.ndarray | None = None) -> np.ndarray:
+            goals: np.ndarray | None = None, known: list[dict[int, tuple]] | None = None) -> np.ndarray:
     """Compute u_i as the sum of spec["terms"] in list order (§3, Eq. 1), with the obstacles where they
     are at time t (s). Returns (N, D), m/s^2. goals (N, D), if given, replaces the target per agent
-    (an escape's sub-goals, see escape_update).
+    (an escape's sub-goals, see escape_update). known, if given (acoustic links, see acoustic_update),
+    holds per agent i the last states received {j: (q_j, p_j, step sent)}: the formation term of i then
+    uses its own true state and those states, in increasing j, instead of the true ones.
 
     Eq. 1 reads u = u^alpha + u^o + u^gamma.
     """
@@ -911,8 +914,93 @@ def control(q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any], t: float = 0.
     obstacles = obstacles_at(spec.get("obstacles", []), t, q.shape[-1])
     u = np.zeros_like(q)
     for term in spec.get("terms", []):
-        u = u + _term_control(q, p, spec, term, obstacles, goals)
+        if known is not None and term["type"] == "formation":
+            u = u + np.array([_formation_known(q[i], p[i], known[i], term) for i in range(len(q))]).reshape(q.shape)
+        else:
+            u = u + _term_control(q, p, spec, term, obstacles, goals)
     return u
+
+
+def _formation_known(qi: np.ndarray, pi: np.ndarray, known: dict[int, tuple], term: Term) -> np.ndarray:
+    """The formation control of one agent from its own state and the neighbour states it knows."""
+    js = sorted(known)
+    q = np.array([qi] + [known[j][0] for j in js], dtype=float)
+    p = np.array([pi] + [known[j][1] for j in js], dtype=float)
+    return formation(q, p, term)[0]
+
+
+_MASK64 = (1 << 64) - 1
+
+
+def splitmix64(x: int) -> int:
+    """splitmix64's output function of state x (integers masked to 64 bits), as the engine's."""
+    z = (x + 0x9E3779B97F4A7C15) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return z ^ (z >> 31)
+
+
+def acoustic_uniform(seed: int, step: int, i: int, j: int, c: int) -> float:
+    """A uniform number in [0, 1) for (seed, step, i, j, c): h = seed; h = splitmix64(h ^ v) for v in order."""
+    h = seed & _MASK64
+    for v in (step, i, j, c):
+        h = splitmix64(h ^ v)
+    return (h >> 11) * 2.0**-53
+
+
+def acoustic_normal(seed: int, step: int, i: int, j: int, d: int) -> float:
+    """A standard normal number for (seed, step, i, j, coordinate d): Box-Muller from c = 1 + 2d, 2 + 2d."""
+    u1 = 1.0 - acoustic_uniform(seed, step, i, j, 1 + 2 * d)
+    u2 = acoustic_uniform(seed, step, i, j, 2 + 2 * d)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+def acoustic_state(n: int) -> dict[str, Any]:
+    """The initial state of the acoustic links of n AUVs: nothing known, nothing in flight, no message."""
+    return {"known": [{} for _ in range(n)], "in_flight": [], "sent": np.zeros(n, int),
+            "received": np.zeros(n, int), "lost": np.zeros(n, int)}
+
+
+def acoustic_update(state: dict[str, Any], k: int, q: np.ndarray, p: np.ndarray, spec: Mapping[str, Any]) -> None:
+    """Step k of the acoustic links (docs/acoustic.md), in place on `state` (from acoustic_state).
+
+    Every j sends (q_j, p_j) to every i != j with ||q_i - q_j|| < range; the message is lost when
+    acoustic_uniform(seed, k, i, j, 0) < loss, else carries q_j + noise acoustic_normal(seed, k, i, j, d)
+    per coordinate d and arrives at step k + L, L = round(latency / dt). Then each i forgets the j whose
+    last message arrived more than timeout / dt steps ago (k - sent - L > timeout / dt; without a timeout:
+    > 0, nothing arrived at this step).
+    """
+    a = spec["acoustic"]
+    seed, loss, noise = int(a.get("seed", 0)), a.get("loss", 0.0), a.get("position_noise", 0.0)
+    n, dim = q.shape
+    latency = round(a.get("latency", 0.0) / spec["dt"])
+    dist = np.linalg.norm(q[None, :, :] - q[:, None, :], axis=-1)
+    batch = []
+    for i in range(n):
+        got = {}
+        for j in range(n):
+            if j == i or not dist[i, j] < a["range"]:
+                continue
+            state["sent"][j] += 1
+            if loss > 0 and acoustic_uniform(seed, k, i, j, 0) < loss:
+                state["lost"][i] += 1
+                continue
+            qj = q[j].copy()
+            if noise > 0:
+                for d in range(dim):
+                    qj[d] += noise * acoustic_normal(seed, k, i, j, d)
+            got[j] = (qj, p[j].copy(), k)
+        batch.append(got)
+    state["in_flight"].append(batch)
+    if len(state["in_flight"]) > latency:
+        for i, got in enumerate(state["in_flight"].pop(0)):
+            state["received"][i] += len(got)
+            state["known"][i].update(got)
+    timeout = a.get("timeout")
+    hold = 0.0 if timeout is None else timeout / spec["dt"]
+    for known in state["known"]:
+        for j in [j for j, (_, _, sent) in known.items() if float(k - sent - latency) > hold]:
+            del known[j]
 
 
 def escape_update(state: dict[str, np.ndarray], q: np.ndarray, p: np.ndarray, u: np.ndarray,
@@ -1110,7 +1198,8 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
     Each frame holds q, p and u = u(q, p) at that frame's state.
 
     With spec["escape"], after u_k the stall detection and escape advance (escape_update) and the next
-    controls use its goals.
+    controls use its goals. With spec["acoustic"], before u_k the links advance (acoustic_update) and
+    the formation term uses the states each AUV last received.
 
     Returns a dict with "t" (T,) in s and "q", "p", "u" (T, N, D) (and, with spec["escape"], "stalls"
     and "escapes" (N,), the counts at the end).
@@ -1128,8 +1217,12 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
     out["t"] = np.array(frames, dtype=float) * dt
     frame = 0
     escape = escape_state(len(q), spec) if spec.get("escape") else None
+    acoustic = acoustic_state(len(q)) if spec.get("acoustic") else None
     for k in range(steps + 1):
-        u = control(q, p, spec, k * dt, None if escape is None else escape["goals"])
+        if acoustic is not None:
+            acoustic_update(acoustic, k, q, p, spec)
+        u = control(q, p, spec, k * dt, None if escape is None else escape["goals"],
+                    None if acoustic is None else acoustic["known"])
         if escape is not None:
             escape_update(escape, q, p, u, spec, k * dt)
         if k % record_every == 0:
@@ -1143,6 +1236,9 @@ def simulate(q0: np.ndarray, p0: np.ndarray, spec: Mapping[str, Any], steps: int
             q = q + dt * drift
     if escape is not None:
         out["stalls"], out["escapes"] = escape["stalls"], escape["escapes"]
+    if acoustic is not None:
+        out["messages_sent"], out["messages_received"] = acoustic["sent"], acoustic["received"]
+        out["messages_lost"] = acoustic["lost"]
     return out
 
 

@@ -19,6 +19,7 @@ import tomlkit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from shoal import _core
+from shoal.acoustic import Acoustic
 from shoal.currents import Current
 from shoal.errors import ScenarioError
 from shoal.escape import Escape
@@ -151,6 +152,7 @@ class Scenario(_Model):
     vehicle: Vehicle = Field(default_factory=DoubleIntegrator, description="see shoal.vehicles; default: the paper's")
     controller: ControllerSpec
     current: Current | None = Field(None, description="see shoal.currents: uniform, shear or vortex; none: still water")
+    acoustic: Acoustic | None = Field(None, description="see shoal.acoustic: range, latency, loss, noise; none: perfect links")
     provenance: dict[str, Provenance] = Field(
         default_factory=dict,
         description="where each value comes from: the paper, this project's assumption, tuning, or derived",
@@ -280,6 +282,8 @@ class Scenario(_Model):
                 world["current"] = self.current.grid(self.dim)
             else:
                 world["current"] = self.current.model_dump()
+        if self.acoustic is not None:
+            world["acoustic"] = {**self.acoustic.model_dump(), "seed": self.seed}
         return world
 
     def world_json(self) -> str:

@@ -30,6 +30,7 @@
 //! assert!(auv.min_clearance > 0.0, "without touching the obstacle");
 //! ```
 
+pub mod acoustic;
 pub mod control;
 pub mod current;
 pub mod dynamics;

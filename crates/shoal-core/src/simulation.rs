@@ -1,7 +1,8 @@
 //! The step loop: evaluate every control from the read-only state, then move the vehicles; record every k-th
 //! step.
 
-use crate::control::{Scratch, Term};
+use crate::acoustic::Acoustic;
+use crate::control::{Scratch, Term, PARALLEL_MIN_AGENTS};
 use crate::error::{Error, Result};
 use crate::escape::Escape;
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
@@ -69,6 +70,8 @@ pub struct Simulation<const D: usize> {
     drift: Vec<Vector<D>>,
     /// Stall detection and escape, if the world has it.
     escape: Option<Escape<D>>,
+    /// Acoustic links, if the world has them: the formation term then uses the states last received.
+    acoustic: Option<Acoustic<D>>,
     step: u64,
     cells: CellList,
     neighbours: Neighbours,
@@ -100,6 +103,10 @@ impl<const D: usize> Simulation<D> {
             Some(e) => Some(Escape::new(e, n, world.controller.target())?),
             None => None,
         };
+        let acoustic = match &world.acoustic {
+            Some(a) => Some(Acoustic::new(a, n, world.dt)?),
+            None => None,
+        };
         let lattice_spacing = world.controller.terms().iter().find_map(|t| match t {
             Term::Formation(f) => Some(f.d),
             _ => None,
@@ -112,6 +119,7 @@ impl<const D: usize> Simulation<D> {
             heading,
             drift: Vec::new(),
             escape,
+            acoustic,
             step: 0,
             cells: CellList::default(),
             neighbours: Neighbours::default(),
@@ -163,6 +171,11 @@ impl<const D: usize> Simulation<D> {
         self.escape.as_ref()
     }
 
+    /// The acoustic links' state and message counts, when the world has them.
+    pub fn acoustic(&self) -> Option<&Acoustic<D>> {
+        self.acoustic.as_ref()
+    }
+
     pub fn metrics(&self) -> &Metrics {
         &self.metrics
     }
@@ -179,14 +192,35 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self) {
         let range = self.proximity_range();
         self.cells.build(&self.q, range, &mut self.neighbours);
-        self.world.controller.control_toward(
-            &self.q,
-            &self.p,
-            &self.neighbours,
-            &mut self.scratch,
-            self.escape.as_ref().map(Escape::goals),
-            &mut self.u,
-        );
+        if let Some(acoustic) = &mut self.acoustic {
+            acoustic.update(self.step, &self.q, &self.p);
+            let (c, q, p, known) = (&self.world.controller, &self.q, &self.p, &acoustic.known);
+            let goals = self.escape.as_ref().map(Escape::goals);
+            let one = |(i, ui): (usize, &mut Vector<D>)| {
+                let nq: Vec<Vector<D>> = known[i].iter().map(|k| k.q).collect();
+                let np: Vec<Vector<D>> = known[i].iter().map(|k| k.p).collect();
+                let goal = goals.map_or(c.target(), |g| g[i]);
+                *ui = c.control_one_toward(q[i], p[i], goal, &nq, &np);
+            };
+            if q.len() >= PARALLEL_MIN_AGENTS {
+                self.u
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(64)
+                    .for_each(one);
+            } else {
+                self.u.iter_mut().enumerate().for_each(one);
+            }
+        } else {
+            self.world.controller.control_toward(
+                &self.q,
+                &self.p,
+                &self.neighbours,
+                &mut self.scratch,
+                self.escape.as_ref().map(Escape::goals),
+                &mut self.u,
+            );
+        }
         if let Some(escape) = &mut self.escape {
             let c = &self.world.controller;
             escape.update(
@@ -236,7 +270,7 @@ impl<const D: usize> Simulation<D> {
         for _ in 0..steps {
             if let Some(current) = &self.world.current {
                 let t = self.time();
-                if self.q.len() >= crate::control::PARALLEL_MIN_AGENTS {
+                if self.q.len() >= PARALLEL_MIN_AGENTS {
                     self.q
                         .par_iter()
                         .with_min_len(256)

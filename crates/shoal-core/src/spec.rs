@@ -1,5 +1,6 @@
 //! World descriptions as data (JSON, as written by Shoal's scenario layer) and their validation.
 
+use crate::acoustic::AcousticSpec;
 use crate::control::{Controller, Term};
 use crate::current::{Current, CurrentSpec};
 use crate::dynamics::{Vehicle, VehicleSpec};
@@ -42,6 +43,9 @@ pub struct WorldSpec {
     /// Stall detection and escape from local minima (see [`crate::escape`]); absent: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub escape: Option<EscapeSpec>,
+    /// Acoustic links with range, latency, loss and noise (see [`crate::acoustic`]); absent: perfect.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub acoustic: Option<AcousticSpec>,
 }
 
 impl WorldSpec {
@@ -61,6 +65,8 @@ pub struct World<const D: usize> {
     pub current: Option<Current<D>>,
     /// Stall detection and escape, validated.
     pub escape: Option<EscapeSpec>,
+    /// Acoustic links, validated; None: every AUV knows its neighbours' true states.
+    pub acoustic: Option<AcousticSpec>,
 }
 
 impl<const D: usize> World<D> {
@@ -94,7 +100,11 @@ impl<const D: usize> World<D> {
         if let Some(e) = &spec.escape {
             Escape::new(e, 0, target)?;
         }
+        if let Some(a) = &spec.acoustic {
+            a.validate()?;
+        }
         Ok(World {
+            acoustic: spec.acoustic.clone(),
             current,
             escape: spec.escape.clone(),
             dt: spec.dt,

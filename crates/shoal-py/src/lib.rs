@@ -176,7 +176,15 @@ impl Simulation {
         let m = with_sim!(&self.inner, s => s.metrics().clone());
         let escape =
             with_sim!(&self.inner, s => s.escape().map(|e| (e.stalls.clone(), e.escapes.clone())));
+        let acoustic = with_sim!(&self.inner, s => s
+            .acoustic()
+            .map(|a| (a.sent.clone(), a.received.clone(), a.lost.clone())));
         let out = PyDict::new(py);
+        if let Some((sent, received, lost)) = acoustic {
+            out.set_item("messages_sent", sent.into_pyarray(py))?;
+            out.set_item("messages_received", received.into_pyarray(py))?;
+            out.set_item("messages_lost", lost.into_pyarray(py))?;
+        }
         if let Some((stalls, escapes)) = escape {
             out.set_item("stalls", stalls.into_pyarray(py))?;
             out.set_item("escapes", escapes.into_pyarray(py))?;

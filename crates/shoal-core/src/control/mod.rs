@@ -339,6 +339,20 @@ impl<const D: usize> Controller<D> {
         self.sum_terms(&agent)
     }
 
+    /// As [`Controller::control_one`], with `goal` (m) in place of the target (an escape's sub-goal).
+    pub fn control_one_toward(
+        &self,
+        q: Vector<D>,
+        p: Vector<D>,
+        goal: Vector<D>,
+        neighbour_q: &[Vector<D>],
+        neighbour_p: &[Vector<D>],
+    ) -> Vector<D> {
+        let mut agent = self.agent(q, p, neighbour_q, neighbour_p, None);
+        agent.target = goal;
+        self.sum_terms(&agent)
+    }
+
     #[inline]
     fn sum_terms(&self, agent: &Agent<'_, D>) -> Vector<D> {
         let mut u = Vector::ZERO;

@@ -1,0 +1,274 @@
+//! Acoustic links (docs/acoustic.md): every AUV broadcasts (q_j, p_j) every step; AUV i hears j only when
+//! ‖q_i − q_j‖ < `range` at the sending step, a message is lost with probability `loss`, carries the
+//! position with Gaussian noise of std `position_noise`, and arrives `latency` (rounded to whole steps)
+//! later. Each AUV keeps the last state received per neighbour until nothing more arrives from it for
+//! `timeout` (without one: for a step); the formation term uses those.
+//!
+//! Randomness is counter-based: the draw for (step, i, j) is a splitmix64 hash of (seed, step, i, j, c),
+//! so the results do not depend on the thread count or evaluation order.
+
+use crate::control::PARALLEL_MIN_AGENTS;
+use crate::error::{Error, Result};
+use crate::neighbors::{CellList, Neighbours};
+use crate::vector::Vector;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// The `[acoustic]` table of a world description.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AcousticSpec {
+    /// Range (m), > 0: a message is heard only closer than this.
+    pub range: f64,
+    /// Latency (s), ≥ 0, rounded to whole steps.
+    #[serde(default)]
+    pub latency: f64,
+    /// Probability in [0, 1) that a message is lost.
+    #[serde(default)]
+    pub loss: f64,
+    /// Std of the Gaussian noise on a message's position (m), ≥ 0.
+    #[serde(default)]
+    pub position_noise: f64,
+    /// A neighbour whose last message arrived longer ago than this (s) is forgotten; None: at the first
+    /// step at which no message from it arrives (no memory).
+    #[serde(default)]
+    pub timeout: Option<f64>,
+    /// Seed of the loss and noise draws (the scenario's seed).
+    #[serde(default)]
+    pub seed: i64,
+}
+
+impl AcousticSpec {
+    pub fn validate(&self) -> Result<()> {
+        if !(self.range.is_finite() && self.range > 0.0) {
+            return Err(Error::invalid(
+                "acoustic.range",
+                self.range,
+                "must be a finite range > 0 m",
+            ));
+        }
+        if !(self.latency.is_finite() && self.latency >= 0.0) {
+            return Err(Error::invalid(
+                "acoustic.latency",
+                self.latency,
+                "must be a finite latency ≥ 0 s",
+            ));
+        }
+        if !(self.loss.is_finite() && (0.0..1.0).contains(&self.loss)) {
+            return Err(Error::invalid(
+                "acoustic.loss",
+                self.loss,
+                "must be a probability in [0, 1)",
+            ));
+        }
+        if !(self.position_noise.is_finite() && self.position_noise >= 0.0) {
+            return Err(Error::invalid(
+                "acoustic.position_noise",
+                self.position_noise,
+                "must be a finite std ≥ 0 m",
+            ));
+        }
+        if let Some(t) = self.timeout {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::invalid(
+                    "acoustic.timeout",
+                    t,
+                    "must be a finite time > 0 s",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// splitmix64's output function applied to `x` (one step of the generator from state `x`).
+#[inline]
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A uniform number in [0, 1) for (seed, step, i, j, c): h = seed; h = splitmix64(h ^ v) for v in order.
+#[inline]
+pub fn uniform(seed: u64, step: u64, i: u64, j: u64, c: u64) -> f64 {
+    let mut h = seed;
+    for v in [step, i, j, c] {
+        h = splitmix64(h ^ v);
+    }
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A standard normal number for (seed, step, i, j, coordinate d), by Box–Muller from c = 1 + 2d, 2 + 2d.
+#[inline]
+pub fn normal(seed: u64, step: u64, i: u64, j: u64, d: u64) -> f64 {
+    let u1 = 1.0 - uniform(seed, step, i, j, 1 + 2 * d);
+    let u2 = uniform(seed, step, i, j, 2 + 2 * d);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
+/// The last state AUV i received from neighbour j: position (with noise), velocity, step it was sent.
+#[derive(Clone, Copy, Debug)]
+pub struct Known<const D: usize> {
+    pub j: u32,
+    pub q: Vector<D>,
+    pub p: Vector<D>,
+    pub sent: u64,
+}
+
+/// The links' state: messages in flight, what each AUV knows, and the message counts.
+#[derive(Clone, Debug)]
+pub struct Acoustic<const D: usize> {
+    spec: AcousticSpec,
+    latency_steps: u64,
+    /// The timeout in steps (0 without one): j is forgotten once `step − sent − latency` exceeds it.
+    timeout_steps: f64,
+    cells: CellList,
+    heard: Neighbours,
+    /// Messages in flight, oldest first: per sending step, per receiver, in increasing j.
+    in_flight: VecDeque<Vec<Vec<Known<D>>>>,
+    /// Per AUV, the last state received from each neighbour, in increasing j.
+    pub known: Vec<Vec<Known<D>>>,
+    /// Messages sent by each AUV (one per receiver in range).
+    pub sent: Vec<u64>,
+    /// Messages each AUV received (arrived).
+    pub received: Vec<u64>,
+    /// Messages to each AUV that were lost.
+    pub lost: Vec<u64>,
+}
+
+impl<const D: usize> Acoustic<D> {
+    pub fn new(spec: &AcousticSpec, n: usize, dt: f64) -> Result<Self> {
+        spec.validate()?;
+        Ok(Acoustic {
+            spec: spec.clone(),
+            latency_steps: (spec.latency / dt).round() as u64,
+            timeout_steps: spec.timeout.map_or(0.0, |t| t / dt),
+            cells: CellList::default(),
+            heard: Neighbours::default(),
+            in_flight: VecDeque::new(),
+            known: vec![Vec::new(); n],
+            sent: vec![0; n],
+            received: vec![0; n],
+            lost: vec![0; n],
+        })
+    }
+
+    /// Step `step` with the true state `q`, `p`: every AUV broadcasts, the messages sent `latency` steps
+    /// ago arrive, and the neighbours from which nothing arrived for longer than the timeout (without one:
+    /// nothing at this step) are forgotten.
+    pub fn update(&mut self, step: u64, q: &[Vector<D>], p: &[Vector<D>]) {
+        let n = q.len();
+        self.cells.build(q, self.spec.range, &mut self.heard);
+        let seed = self.spec.seed as u64;
+        let (loss, noise) = (self.spec.loss, self.spec.position_noise);
+        let heard = &self.heard;
+        let receive = |i: usize| -> (Vec<Known<D>>, u64) {
+            let mut got = Vec::with_capacity(heard.of(i).len());
+            let mut lost = 0;
+            for &j in heard.of(i) {
+                let (iu, ju) = (i as u64, j as u64);
+                if loss > 0.0 && uniform(seed, step, iu, ju, 0) < loss {
+                    lost += 1;
+                    continue;
+                }
+                let mut qj = q[j as usize];
+                if noise > 0.0 {
+                    for d in 0..D {
+                        qj.0[d] += noise * normal(seed, step, iu, ju, d as u64);
+                    }
+                }
+                got.push(Known {
+                    j,
+                    q: qj,
+                    p: p[j as usize],
+                    sent: step,
+                });
+            }
+            (got, lost)
+        };
+        let batch: Vec<(Vec<Known<D>>, u64)> = if n >= PARALLEL_MIN_AGENTS {
+            (0..n)
+                .into_par_iter()
+                .with_min_len(64)
+                .map(receive)
+                .collect()
+        } else {
+            (0..n).map(receive).collect()
+        };
+        let mut messages = Vec::with_capacity(n);
+        for (i, (got, lost)) in batch.into_iter().enumerate() {
+            self.lost[i] += lost;
+            messages.push(got);
+        }
+        for i in 0..n {
+            for &j in heard.of(i) {
+                self.sent[j as usize] += 1;
+            }
+        }
+        self.in_flight.push_back(messages);
+        if self.in_flight.len() as u64 > self.latency_steps {
+            let arrived = self.in_flight.pop_front().unwrap_or_default();
+            for (i, got) in arrived.into_iter().enumerate() {
+                self.received[i] += got.len() as u64;
+                merge(&mut self.known[i], got);
+            }
+        }
+        let (latency, timeout) = (self.latency_steps, self.timeout_steps);
+        for known in &mut self.known {
+            known.retain(|k| {
+                k.sent + latency <= step && ((step - k.sent - latency) as f64) <= timeout
+            });
+        }
+    }
+}
+
+/// Replaces or inserts each of `new` (increasing j) into `known` (increasing j).
+fn merge<const D: usize>(known: &mut Vec<Known<D>>, new: Vec<Known<D>>) {
+    if new.is_empty() {
+        return;
+    }
+    let old = std::mem::take(known);
+    known.reserve(old.len() + new.len());
+    let (mut a, mut b) = (old.into_iter().peekable(), new.into_iter().peekable());
+    loop {
+        match (a.peek(), b.peek()) {
+            (Some(x), Some(y)) if x.j < y.j => known.extend(a.next()),
+            (Some(x), Some(y)) if x.j == y.j => {
+                a.next();
+                known.extend(b.next());
+            }
+            (_, Some(_)) => known.extend(b.next()),
+            (Some(_), None) => known.extend(a.next()),
+            (None, None) => break,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_matches_the_reference_sequence() {
+        // The first outputs of splitmix64 seeded with 0 (state advanced by the golden gamma each call).
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn merge_keeps_increasing_order_and_replaces() {
+        let k = |j, sent| Known::<1> {
+            j,
+            q: Vector([0.0]),
+            p: Vector([0.0]),
+            sent,
+        };
+        let mut known = vec![k(1, 0), k(3, 0), k(5, 0)];
+        merge(&mut known, vec![k(0, 1), k(3, 1), k(6, 1)]);
+        let got: Vec<(u32, u64)> = known.iter().map(|x| (x.j, x.sent)).collect();
+        assert_eq!(got, vec![(0, 1), (1, 0), (3, 1), (5, 0), (6, 1)]);
+    }
+}
