@@ -176,16 +176,16 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    console = Console()
-    err = Console(stderr=True)
+    # Lines are never wrapped at the console's width, so paths, files and keys stay whole in logs.
+    console = Console(soft_wrap=True)
+    err = Console(stderr=True, soft_wrap=True)
     try:
         return args.func(args, console)
     except ScenarioError as e:
-        # one line, never wrapped at the console width, so that the file and the key stay whole in logs
-        err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False, soft_wrap=True)
+        err.print(Text("error: ", style="bold red") + Text(str(e)), highlight=False)
         return BAD_INPUT
     except OSError as e:
-        err.print(Text("error: ", style="bold red") + Text(f"could not write the output: {e}"), soft_wrap=True)
+        err.print(Text("error: ", style="bold red") + Text(f"could not write the output: {e}"))
         return RUN_FAILED
     except KeyboardInterrupt:
         err.print("interrupted")
