@@ -178,16 +178,7 @@ class Scenario(_Model):
     @classmethod
     def load(cls, source: str | Path) -> Scenario:
         """A built-in scenario by name, or a TOML file by path. Raises ScenarioError on bad input."""
-        path = Path(source)
-        if not path.suffix and (BUILTIN_DIR / f"{source}.toml").exists():
-            path = BUILTIN_DIR / f"{source}.toml"
-        if not path.exists():
-            known = ", ".join(builtin_names())
-            raise ScenarioError(str(source), None, None, f"no such file or built-in scenario (built-ins: {known})")
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(str(path), None, None, f"not valid TOML: {e}") from None
+        path, _, data = read_toml(source, BUILTIN_DIR, "scenario")
         current = data.get("current")
         if (isinstance(current, dict) and current.get("type") == "gridded" and isinstance(current.get("file"), str)
                 and not Path(current["file"]).is_absolute()):  # a gridded current's file is relative to the scenario's
@@ -391,6 +382,22 @@ def set_key(data: Any, key: str, value: Any) -> None:
     parent = _walk(data, parts[:-1], key)
     _walk(parent, parts[-1:], key)
     parent[parts[-1]] = value
+
+
+def read_toml(source: str | Path, builtin_dir: Path, kind: str) -> tuple[Path, str, dict[str, Any]]:
+    """(path, text, data) of a built-in ``kind`` by name (a file in ``builtin_dir``) or of a TOML file by
+    path. Raises ScenarioError naming the source when there is no such file or it is not valid TOML."""
+    path = Path(source)
+    if not path.suffix and (builtin_dir / f"{source}.toml").exists():
+        path = builtin_dir / f"{source}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in builtin_dir.glob("*.toml")))
+        raise ScenarioError(str(source), None, None, f"no such file or built-in {kind} (built-ins: {known})")
+    text = path.read_text(encoding="utf-8")
+    try:
+        return path, text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(str(path), None, None, f"not valid TOML: {e}") from None
 
 
 def builtin_names() -> list[str]:

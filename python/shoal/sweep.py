@@ -55,7 +55,6 @@ import os
 import signal
 import threading
 import time
-import tomllib
 from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -200,17 +199,9 @@ class Sweep:
     @classmethod
     def load(cls, source: str | Path) -> Sweep:
         """A built-in sweep by name, or a sweep file by path. Raises ScenarioError on bad input."""
-        path = Path(source)
-        if not path.suffix and (BUILTIN_DIR / f"{source}.toml").exists():
-            path = BUILTIN_DIR / f"{source}.toml"
-        if not path.is_file():
-            known = ", ".join(builtin_sweeps())
-            raise ScenarioError(str(source), None, None, f"no such file or built-in sweep (built-ins: {known})")
-        text = path.read_text(encoding="utf-8")
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise ScenarioError(str(path), None, None, f"not valid TOML: {e}") from None
+        from shoal.scenario import read_toml
+
+        path, text, data = read_toml(source, BUILTIN_DIR, "sweep")
         return cls.from_dict(data, source=str(path), root=path.parent, text=text)
 
     @classmethod

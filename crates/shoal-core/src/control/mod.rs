@@ -457,6 +457,40 @@ pub(crate) fn check_range(key: &str, name: &str, value: f64, lo: f64, hi: f64) -
 mod tests {
     use super::*;
 
+    /// Every bounded obstacle term, so the index is on.
+    fn obstacle_terms() -> Vec<Term> {
+        serde_json::from_str(
+            r#"[{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2},
+                {"type": "velocity_repulsion", "k_v": 4, "gamma": 2, "n": 2},
+                {"type": "khatib_repulsion", "eta": 10, "rho0": 12},
+                {"type": "beta_agents", "c1_beta": 5, "c2_beta": 1, "d_prime": 4.2, "r_prime": 5.04}]"#,
+        )
+        .unwrap()
+    }
+
+    /// At 2000 points over [0, 800] × [0, height] m outside every obstacle, the control with the index's
+    /// candidates equals the control over every obstacle, bit for bit. Returns how many obstacle visits
+    /// the index saved.
+    fn index_changes_no_bit(c: &Controller<2>, height: f64) -> usize {
+        let all: Vec<u32> = (0..c.obstacles.len() as u32).collect();
+        let mut skipped = 0;
+        for i in 0..2000 {
+            let q = Vector([(i as f64 * 0.3871) % 800.0, (i as f64 * 0.7919) % height]);
+            let p = Vector([1.0, -0.5]);
+            if c.obstacles.iter().any(|o| o.clearance(q) <= 0.0) {
+                continue;
+            }
+            skipped += all.len() - c.nearby_obstacles(q).len();
+            let mut everything = c.agent(q, p, &[], &[], None);
+            everything.obstacle_ids = &all;
+            assert_eq!(
+                c.sum_terms(&c.agent(q, p, &[], &[], None)),
+                c.sum_terms(&everything)
+            );
+        }
+        skipped
+    }
+
     /// With many obstacles the index skips those out of reach; the sums must keep the same bits.
     #[test]
     fn obstacle_index_changes_no_bit() {
@@ -468,31 +502,8 @@ mod tests {
                 )
             })
             .collect();
-        let terms: Vec<Term> = serde_json::from_str(
-            r#"[{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2},
-                {"type": "velocity_repulsion", "k_v": 4, "gamma": 2, "n": 2},
-                {"type": "khatib_repulsion", "eta": 10, "rho0": 12},
-                {"type": "beta_agents", "c1_beta": 5, "c2_beta": 1, "d_prime": 4.2, "r_prime": 5.04}]"#,
-        )
-        .unwrap();
-        let c = Controller::new(terms, Vector([0.0, 0.0]), obstacles).unwrap();
-        let all: Vec<u32> = (0..400).collect();
-        let mut skipped = 0;
-        for i in 0..2000 {
-            let q = Vector([(i as f64 * 0.3871) % 800.0, (i as f64 * 0.7919) % 800.0]);
-            let p = Vector([1.0, -0.5]);
-            if c.obstacles.iter().any(|o| o.clearance(q) <= 0.0) {
-                continue;
-            }
-            let nearby = c.nearby_obstacles(q);
-            skipped += all.len() - nearby.len();
-            let mut everything = c.agent(q, p, &[], &[], None);
-            everything.obstacle_ids = &all;
-            assert_eq!(
-                c.sum_terms(&c.agent(q, p, &[], &[], None)),
-                c.sum_terms(&everything)
-            );
-        }
+        let c = Controller::new(obstacle_terms(), Vector([0.0, 0.0]), obstacles).unwrap();
+        let skipped = index_changes_no_bit(&c, 800.0);
         assert!(
             skipped > 1000 * 390,
             "the index should skip most obstacles ({skipped})"
@@ -533,32 +544,11 @@ mod tests {
         let specs: Vec<crate::obstacles::ObstacleSpec> =
             serde_json::from_str(&format!("[{}]", specs.join(","))).unwrap();
         let obstacles = crate::obstacles::compile_obstacles::<2>(&specs).unwrap();
-        let terms: Vec<Term> = serde_json::from_str(
-            r#"[{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2},
-                {"type": "velocity_repulsion", "k_v": 4, "gamma": 2, "n": 2},
-                {"type": "khatib_repulsion", "eta": 10, "rho0": 12},
-                {"type": "beta_agents", "c1_beta": 5, "c2_beta": 1, "d_prime": 4.2, "r_prime": 5.04}]"#,
-        )
-        .unwrap();
-        let mut c = Controller::new(terms, Vector([0.0, 0.0]), obstacles).unwrap();
-        let all: Vec<u32> = (0..201).collect();
+        let mut c = Controller::new(obstacle_terms(), Vector([0.0, 0.0]), obstacles).unwrap();
         let mut skipped = 0;
         for t in [0.0, 7.5] {
             c.set_time(t);
-            for i in 0..2000 {
-                let q = Vector([(i as f64 * 0.3871) % 800.0, (i as f64 * 0.7919) % 400.0]);
-                let p = Vector([1.0, -0.5]);
-                if c.obstacles.iter().any(|o| o.clearance(q) <= 0.0) {
-                    continue;
-                }
-                skipped += all.len() - c.nearby_obstacles(q).len();
-                let mut everything = c.agent(q, p, &[], &[], None);
-                everything.obstacle_ids = &all;
-                assert_eq!(
-                    c.sum_terms(&c.agent(q, p, &[], &[], None)),
-                    c.sum_terms(&everything)
-                );
-            }
+            skipped += index_changes_no_bit(&c, 400.0);
         }
         assert!(
             skipped > 2 * 1000 * 150,
