@@ -9,53 +9,40 @@ use crate::grid::{around, cell_of, hash};
 use crate::vector::Vector;
 use rayon::prelude::*;
 
-/// Neighbour lists in compressed form: the neighbours of agent i are `ids[offsets[i]..offsets[i + 1]]`.
+/// Neighbour lists in compressed form: the neighbours of agent i are
+/// `ids[offsets[i]..offsets[i] + lens[i]]`. A list may own more room than it fills (the candidates of
+/// [`VerletLists`]), so the slots of every agent can be written in parallel.
 #[derive(Clone, Debug, Default)]
 pub struct Neighbours {
     offsets: Vec<usize>,
+    lens: Vec<u32>,
     ids: Vec<u32>,
+    pairs: usize,
 }
 
 impl Neighbours {
     /// Neighbours of agent i, in increasing index order.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
-        if self.offsets.is_empty() {
+        if self.lens.is_empty() {
             return &[];
         }
-        &self.ids[self.offsets[i]..self.offsets[i + 1]]
+        let start = self.offsets[i];
+        &self.ids[start..start + self.lens[i] as usize]
     }
 
     /// Total number of (ordered) neighbour pairs.
     pub fn pair_count(&self) -> usize {
-        self.ids.len()
+        self.pairs
     }
 
-    /// Storage index of j in agent i's list (j must be a neighbour of i).
-    #[inline]
-    pub fn entry_of(&self, i: usize, j: u32) -> usize {
-        self.offsets[i]
-            + self
-                .of(i)
-                .binary_search(&j)
-                .expect("neighbour lists are symmetric")
-    }
-
-    /// Where agent i's list starts in storage order.
-    #[inline]
-    pub fn offset(&self, i: usize) -> usize {
-        self.offsets[i]
-    }
-
-    /// `values` (one per stored entry) cut into one mutable slice per agent, aligned with [`Self::of`].
-    pub fn split_per_agent<'a, T>(&self, mut values: &'a mut [T]) -> Vec<&'a mut [T]> {
-        let mut out = Vec::with_capacity(self.offsets.len().saturating_sub(1));
-        for w in self.offsets.windows(2) {
-            let (head, tail) = values.split_at_mut(w[1] - w[0]);
-            out.push(head);
-            values = tail;
-        }
-        out
+    /// Lists filled back to back: each agent's room is exactly its list.
+    fn set_packed(&mut self, n: usize) {
+        self.lens.clear();
+        self.lens
+            .extend(self.offsets.windows(2).map(|w| (w[1] - w[0]) as u32));
+        self.lens.resize(n, 0);
+        self.pairs = self.ids.len();
     }
 
     /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
@@ -79,6 +66,7 @@ impl Neighbours {
             }
             out.offsets.push(out.ids.len());
         }
+        out.set_packed(q.len());
     }
 }
 
@@ -107,6 +95,7 @@ impl CellList {
         out.ids.clear();
         if r <= 0.0 || n == 0 {
             out.offsets.resize(n + 1, 0);
+            out.set_packed(n);
             return;
         }
         if n <= BRUTE_FORCE_MAX {
@@ -210,5 +199,186 @@ impl CellList {
                 at += count as usize;
             }
         }
+        out.set_packed(n);
+    }
+}
+
+/// How much farther than r the candidate lists reach, as a fraction of r. Larger: fewer rebuilds but
+/// more candidates to filter at every step (their number grows as (1 + skin)^D).
+const SKIN: f64 = 0.2;
+
+/// Neighbour lists kept from step to step (Verlet lists): the candidates within `r + skin` of each
+/// agent are found with the cell list, and each step keeps those within r. The candidates stay valid
+/// while no agent has moved more than half the skin since they were found (two agents then close in
+/// by less than the skin), so they are rebuilt only when one has. The lists are exactly those of a
+/// brute-force search at every step; only the work changes.
+#[derive(Clone, Debug, Default)]
+pub struct VerletLists<const D: usize> {
+    cells: CellList,
+    candidates: Neighbours,
+    /// Positions (m) when the candidates were found, and the range r (m) they were found for.
+    built_at: Vec<Vector<D>>,
+    range: f64,
+    rebuilds: u64,
+}
+
+impl<const D: usize> VerletLists<D> {
+    /// Fills `out` with the neighbours within `r` (m) of every agent at positions `q`.
+    pub fn update(&mut self, q: &[Vector<D>], r: f64, out: &mut Neighbours) {
+        let skin = SKIN * r;
+        if self.stale(q, r, skin) {
+            self.cells.build(q, r + skin, &mut self.candidates);
+            self.built_at.clear();
+            self.built_at.extend_from_slice(q);
+            self.range = r;
+            self.rebuilds += 1;
+        }
+        self.filter(q, r, out);
+    }
+
+    /// How many times the candidates were found anew.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    fn stale(&self, q: &[Vector<D>], r: f64, skin: f64) -> bool {
+        if q.len() != self.built_at.len() || r != self.range || self.rebuilds == 0 {
+            return true;
+        }
+        // A 2 % margin on half the skin covers rounding in the distances; NaN counts as moved.
+        let limit = (0.49 * skin) * (0.49 * skin);
+        let moved = |(a, b): (&Vector<D>, &Vector<D>)| !((*a - *b).norm_squared() <= limit);
+        if q.len() >= crate::control::PARALLEL_MIN_AGENTS {
+            q.par_iter().zip(&self.built_at).any(moved)
+        } else {
+            q.iter().zip(&self.built_at).any(moved)
+        }
+    }
+
+    /// Keeps the candidates within r, each list in the room of its candidates (so in index order).
+    fn filter(&self, q: &[Vector<D>], r: f64, out: &mut Neighbours) {
+        let (n, candidates) = (q.len(), &self.candidates);
+        out.offsets.clone_from(&candidates.offsets);
+        out.ids.resize(candidates.ids.len(), 0);
+        out.lens.resize(n, 0);
+        let r2 = r * r;
+        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32]| -> usize {
+            let base = candidates.offsets[first];
+            let mut pairs = 0;
+            for (k, len) in lens.iter_mut().enumerate() {
+                let i = first + k;
+                let qi = q[i];
+                let room = &mut ids[candidates.offsets[i] - base..];
+                let mut kept = 0;
+                for &j in candidates.of(i) {
+                    if (q[j as usize] - qi).norm_squared() < r2 {
+                        room[kept] = j;
+                        kept += 1;
+                    }
+                }
+                *len = kept as u32;
+                pairs += kept;
+            }
+            pairs
+        };
+        out.pairs = if n < crate::control::PARALLEL_MIN_AGENTS {
+            keep(0, &mut out.ids, &mut out.lens)
+        } else {
+            // Chunks of agents own disjoint ranges of the storage.
+            let mut rooms = Vec::with_capacity(n.div_ceil(CHUNK));
+            let mut rest: &mut [u32] = &mut out.ids;
+            for c in 0..n.div_ceil(CHUNK) {
+                let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
+                let (head, tail) = rest.split_at_mut(out.offsets[hi] - out.offsets[lo]);
+                rooms.push((lo, head));
+                rest = tail;
+            }
+            rooms
+                .into_par_iter()
+                .zip(out.lens.par_chunks_mut(CHUNK))
+                .map(|((lo, ids), lens)| keep(lo, ids, lens))
+                .sum()
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// splitmix64 in [0, 1): a seeded sequence without a dependency.
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn assert_lists_equal<const D: usize>(got: &Neighbours, q: &[Vector<D>], r: f64) {
+        let brute = Neighbours::brute_force(q, r);
+        for i in 0..q.len() {
+            assert_eq!(got.of(i), brute.of(i), "agent {i}");
+        }
+        assert_eq!(got.pair_count(), brute.pair_count());
+    }
+
+    #[test]
+    fn verlet_lists_equal_brute_force_along_a_random_walk() {
+        // 1,500 agents: two chunks, so the parallel filter is exercised too.
+        let (n, r, mut seed) = (1_500, 5.0, 7u64);
+        let mut q: Vec<Vector<3>> = (0..n)
+            .map(|_| Vector([0.0; 3].map(|_| 45.0 * uniform(&mut seed))))
+            .collect();
+        let (mut lists, mut out) = (VerletLists::default(), Neighbours::default());
+        let steps = 30;
+        for step in 0..steps {
+            lists.update(&q, r, &mut out);
+            assert_lists_equal(&out, &q, r);
+            // Mostly small moves, and now and then a jump far beyond the skin.
+            let size = if step % 13 == 12 { 3.0 } else { 0.16 };
+            for x in &mut q {
+                for v in &mut x.0 {
+                    *v += size * (uniform(&mut seed) - 0.5);
+                }
+            }
+        }
+        assert!(
+            lists.rebuilds() > 4,
+            "drift and jumps rebuild ({})",
+            lists.rebuilds()
+        );
+        assert!(
+            lists.rebuilds() < steps / 2,
+            "small moves reuse ({})",
+            lists.rebuilds()
+        );
+    }
+
+    #[test]
+    fn candidates_cover_agents_closing_in_by_almost_the_skin() {
+        let (r, mut lists, mut out) = (10.0, VerletLists::default(), Neighbours::default());
+        let skin = SKIN * r;
+        let mut q = vec![Vector([0.0, 0.0]), Vector([r + 0.9 * skin, 0.0])];
+        lists.update(&q, r, &mut out);
+        assert!(out.of(0).is_empty());
+        // Each moves 0.48 of the skin toward the other: no rebuild, and now they are neighbours.
+        q[0].0[0] += 0.48 * skin;
+        q[1].0[0] -= 0.48 * skin;
+        lists.update(&q, r, &mut out);
+        assert_eq!(lists.rebuilds(), 1);
+        assert_eq!(out.of(0), &[1]);
+        // From beyond the skin, a larger move triggers a rebuild and finds them.
+        let mut q = vec![Vector([0.0, 0.0]), Vector([r + 2.0 * skin, 0.0])];
+        lists.update(&q, r, &mut out);
+        q[1].0[0] -= 2.5 * skin;
+        lists.update(&q, r, &mut out);
+        assert_eq!(out.of(1), &[0]);
+        // A new range or a different swarm size rebuilds too.
+        lists.update(&q, 0.5 * r, &mut out);
+        assert_lists_equal(&out, &q, 0.5 * r);
+        q.push(Vector([1.0, 0.0]));
+        lists.update(&q, r, &mut out);
+        assert_lists_equal(&out, &q, r);
     }
 }

@@ -57,10 +57,37 @@ pub fn bump(z: f64, h: f64) -> f64 {
     if (0.0..h).contains(&z) {
         1.0
     } else if (h..=1.0).contains(&z) {
-        0.5 * (1.0 + (std::f64::consts::PI * (z - h) / (1.0 - h)).cos())
+        0.5 * (1.0 + cos_pi((z - h) / (1.0 - h)))
     } else {
         0.0
     }
+}
+
+/// `cos(πt)` for t in [0, 1], within 4·10⁻¹⁶ of the exact value: the bump is evaluated for every
+/// neighbour pair at every step, and this polynomial costs a fraction of a general-purpose cosine.
+#[inline]
+fn cos_pi(t: f64) -> f64 {
+    // cos(πt) = −sin(x) with x = π(t − ½) in [−π/2, π/2]; the sine's Taylor series to x^19 leaves
+    // less than (π/2)^21/21! ≈ 2.5·10⁻¹⁶.
+    const SINE: [f64; 10] = [
+        1.0,
+        -1.0 / 6.0,
+        1.0 / 120.0,
+        -1.0 / 5_040.0,
+        1.0 / 362_880.0,
+        -1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+        -1.0 / 1_307_674_368_000.0,
+        1.0 / 355_687_428_096_000.0,
+        -1.0 / 121_645_100_408_832_000.0,
+    ];
+    let x = std::f64::consts::PI * (t - 0.5);
+    let x2 = x * x;
+    let mut s = SINE[9];
+    for c in SINE[..9].iter().rev() {
+        s = s * x2 + c;
+    }
+    (-x * s).clamp(-1.0, 1.0)
 }
 
 /// Uneven sigmoid `φ(z) = ½[(a+b)σ1(z+c) + (a−b)]`, `c = |a−b|/√(4ab)`, so φ(0) = 0 and φ ∈ (−b, a).
@@ -210,6 +237,17 @@ mod tests {
             close(bump(z, 0.2), h02);
             close(bump(z, 0.9), h09);
         }
+    }
+
+    #[test]
+    fn cos_pi_matches_the_cosine() {
+        for k in 0..=10_000 {
+            let t = k as f64 / 10_000.0;
+            let exact = (std::f64::consts::PI * t).cos();
+            assert!((cos_pi(t) - exact).abs() < 1e-15, "t = {t}");
+        }
+        assert_eq!(bump(0.2, 0.2), 1.0);
+        assert!(bump(1.0, 0.2).abs() < 1e-16);
     }
 
     #[test]

@@ -2,11 +2,11 @@
 //! step.
 
 use crate::acoustic::Acoustic;
-use crate::control::{Scratch, Term, PARALLEL_MIN_AGENTS};
+use crate::control::{Term, PARALLEL_MIN_AGENTS};
 use crate::error::{Error, Result};
 use crate::escape::Escape;
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
-use crate::neighbors::{CellList, Neighbours};
+use crate::neighbors::{Neighbours, VerletLists};
 use crate::spec::World;
 use crate::vector::Vector;
 use rayon::prelude::*;
@@ -73,9 +73,8 @@ pub struct Simulation<const D: usize> {
     /// Acoustic links, if the world has them: the formation term then uses the states last received.
     acoustic: Option<Acoustic<D>>,
     step: u64,
-    cells: CellList,
+    search: VerletLists<D>,
     neighbours: Neighbours,
-    scratch: Scratch<D>,
     metrics: Metrics,
     lattice_spacing: Option<f64>,
 }
@@ -121,9 +120,8 @@ impl<const D: usize> Simulation<D> {
             escape,
             acoustic,
             step: 0,
-            cells: CellList::default(),
+            search: VerletLists::default(),
             neighbours: Neighbours::default(),
-            scratch: Scratch::default(),
             metrics: Metrics::new(n),
             lattice_spacing,
         };
@@ -191,7 +189,7 @@ impl<const D: usize> Simulation<D> {
     /// agent's control, and the state's measures.
     fn evaluate(&mut self) {
         let range = self.proximity_range();
-        self.cells.build(&self.q, range, &mut self.neighbours);
+        self.search.update(&self.q, range, &mut self.neighbours);
         if let Some(acoustic) = &mut self.acoustic {
             acoustic.update(self.step, &self.q, &self.p);
             let (c, q, p, known) = (&self.world.controller, &self.q, &self.p, &acoustic.known);
@@ -216,7 +214,6 @@ impl<const D: usize> Simulation<D> {
                 &self.q,
                 &self.p,
                 &self.neighbours,
-                &mut self.scratch,
                 self.escape.as_ref().map(Escape::goals),
                 &mut self.u,
             );

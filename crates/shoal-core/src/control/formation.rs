@@ -1,12 +1,9 @@
 //! Formation term u^α (Olfati-Saber Algorithm 1; Shoal's model §3.1, paper Eq. 12 corrected).
 
-use super::PARALLEL_MIN_AGENTS;
 use super::{check_positive, check_range, Agent};
 use crate::error::{Error, Result};
-use crate::neighbors::Neighbours;
 use crate::potentials::PairAction;
 use crate::vector::Vector;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// `u_i^α = c1α Σ_{j∈N_i} φ_α(‖q_j−q_i‖_σ) n_ij + c2α Σ_{j∈N_i} a_ij (p_j − p_i)`.
@@ -94,88 +91,21 @@ pub(crate) struct PreparedFormation {
     pub action: PairAction,
 }
 
-/// The pair part of the formation term for agent i and neighbour j: `a_ij` and `a_ij φ(z − d_α) n_ij`.
-/// For (j, i) it is `a_ij` and the negated gradient, bit for bit, since every quantity is computed from
-/// `q_j − q_i`, whose negation is exact.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct PairPart<const D: usize> {
-    a: f64,
-    gradient: Vector<D>,
-}
-
 impl PreparedFormation {
-    /// The pair part for separation `z = q_j − q_i`; zero beyond r.
+    /// `(a_ij, a_ij φ(z_σ − d_α) n_ij)` for separation `z = q_j − q_i`; zeros beyond r. For (j, i) it is
+    /// `a_ij` and the negated gradient, bit for bit, since everything is computed from `q_j − q_i`,
+    /// whose negation is exact: Σ_i u_i^α gradient parts cancel pairwise.
     #[inline]
-    fn pair<const D: usize>(&self, z: Vector<D>) -> PairPart<D> {
+    fn pair<const D: usize>(&self, z: Vector<D>) -> (f64, Vector<D>) {
         let n2 = z.norm_squared();
         if n2 >= self.r_squared {
-            return PairPart::default();
+            return (0.0, Vector::ZERO);
         }
         let root = (1.0 + self.epsilon * n2).sqrt();
         let z_sigma = (root - 1.0) / self.epsilon;
         let n_ij = z * (1.0 / root);
         let a = self.action.adjacency(z_sigma);
-        PairPart {
-            a,
-            gradient: n_ij * (a * self.action.phi(z_sigma)),
-        }
-    }
-
-    /// Every stored neighbour entry's pair part, computed once per unordered pair: `full[e]` for
-    /// the e-th entry of `neighbours`. `upper` is scratch.
-    pub fn pair_parts<const D: usize>(
-        &self,
-        q: &[Vector<D>],
-        neighbours: &Neighbours,
-        upper: &mut Vec<PairPart<D>>,
-        full: &mut Vec<PairPart<D>>,
-    ) {
-        let entries = neighbours.pair_count();
-        upper.resize(entries, PairPart::default());
-        full.resize(entries, PairPart::default());
-        let parallel = q.len() >= PARALLEL_MIN_AGENTS;
-        let compute = |(i, parts): (usize, &mut &mut [PairPart<D>])| {
-            for (part, &j) in parts.iter_mut().zip(neighbours.of(i)) {
-                if j as usize > i {
-                    *part = self.pair(q[j as usize] - q[i]);
-                }
-            }
-        };
-        let mut slices = neighbours.split_per_agent(upper);
-        if parallel {
-            slices
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(256)
-                .for_each(compute);
-        } else {
-            slices.iter_mut().enumerate().for_each(compute);
-        }
-        let upper: &[PairPart<D>] = upper;
-        let mirror = |(i, parts): (usize, &mut &mut [PairPart<D>])| {
-            let start = neighbours.offset(i);
-            for (k, (part, &j)) in parts.iter_mut().zip(neighbours.of(i)).enumerate() {
-                *part = if j as usize > i {
-                    upper[start + k]
-                } else {
-                    let other = upper[neighbours.entry_of(j as usize, i as u32)];
-                    PairPart {
-                        a: other.a,
-                        gradient: -other.gradient,
-                    }
-                };
-            }
-        };
-        let mut slices = neighbours.split_per_agent(full);
-        if parallel {
-            slices
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(256)
-                .for_each(mirror);
-        } else {
-            slices.iter_mut().enumerate().for_each(mirror);
-        }
+        (a, n_ij * (a * self.action.phi(z_sigma)))
     }
 
     #[inline]
@@ -183,14 +113,10 @@ impl PreparedFormation {
         let (qi, pi) = (agent.q, agent.p);
         let mut gradient = Vector::ZERO;
         let mut consensus = Vector::ZERO;
-        let parts = agent.pair_parts();
-        for (k, (qj, pj)) in agent.neighbours().enumerate() {
-            let part = match parts {
-                Some(parts) => parts[k],
-                None => self.pair(qj - qi),
-            };
-            gradient += part.gradient;
-            consensus += (pj - pi) * part.a;
+        for (qj, pj) in agent.neighbours() {
+            let (a, g) = self.pair(qj - qi);
+            gradient += g;
+            consensus += (pj - pi) * a;
         }
         gradient * self.c1 + consensus * self.c2
     }

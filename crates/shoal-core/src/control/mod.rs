@@ -10,7 +10,7 @@ mod repulsion;
 mod target;
 
 pub use beta::BetaAgents;
-pub use formation::{Formation, PairPart};
+pub use formation::Formation;
 pub use repulsion::{
     ExponentialRepulsion, GeCuiRepulsion, KhatibRepulsion, PaperLiteralRepulsion, VelocityRepulsion,
 };
@@ -172,16 +172,9 @@ pub struct Agent<'a, const D: usize> {
     positions: &'a [Vector<D>],
     velocities: &'a [Vector<D>],
     ids: Option<&'a [u32]>,
-    /// The formation's pair parts of the neighbours, when the swarm computed them once per pair.
-    pair_parts: Option<&'a [PairPart<D>]>,
 }
 
 impl<'a, const D: usize> Agent<'a, D> {
-    #[inline]
-    pub(crate) fn pair_parts(&self) -> Option<&'a [PairPart<D>]> {
-        self.pair_parts
-    }
-
     /// The obstacles that may act on this agent, as `(index, obstacle)` in increasing index order.
     #[inline]
     pub fn obstacles(&self) -> impl Iterator<Item = (usize, &'a Obstacle<D>)> + '_ {
@@ -200,13 +193,6 @@ impl<'a, const D: usize> Agent<'a, D> {
             (self.positions[j], self.velocities[j])
         })
     }
-}
-
-/// Buffers a centralised control evaluation reuses from step to step.
-#[derive(Clone, Debug, Default)]
-pub struct Scratch<const D: usize> {
-    upper: Vec<PairPart<D>>,
-    full: Vec<PairPart<D>>,
 }
 
 /// A validated control law with the world it acts in (target and obstacles).
@@ -321,7 +307,6 @@ impl<const D: usize> Controller<D> {
             positions,
             velocities,
             ids,
-            pair_parts: None,
         }
     }
 
@@ -368,10 +353,9 @@ impl<const D: usize> Controller<D> {
         q: &[Vector<D>],
         p: &[Vector<D>],
         neighbours: &Neighbours,
-        scratch: &mut Scratch<D>,
         u: &mut [Vector<D>],
     ) {
-        self.control_toward(q, p, neighbours, scratch, None, u);
+        self.control_toward(q, p, neighbours, None, u);
     }
 
     /// As [`Controller::control`], with each agent's own goal `goals[i]` (m) in place of the target for
@@ -381,29 +365,13 @@ impl<const D: usize> Controller<D> {
         q: &[Vector<D>],
         p: &[Vector<D>],
         neighbours: &Neighbours,
-        scratch: &mut Scratch<D>,
         goals: Option<&[Vector<D>]>,
         u: &mut [Vector<D>],
     ) {
-        // With one formation term, its pair parts are computed once per unordered pair (same bits).
-        let mut formations = self.prepared.iter().filter_map(|t| match t {
-            Prepared::Formation(f) => Some(f),
-            _ => None,
-        });
-        let shared = match (formations.next(), formations.next()) {
-            (Some(f), None) => {
-                f.pair_parts(q, neighbours, &mut scratch.upper, &mut scratch.full);
-                Some(&scratch.full)
-            }
-            _ => None,
-        };
         let one = |(i, ui): (usize, &mut Vector<D>)| {
             let mut agent = self.agent(q[i], p[i], q, p, Some(neighbours.of(i)));
             if let Some(goals) = goals {
                 agent.target = goals[i];
-            }
-            if let Some(parts) = shared {
-                agent.pair_parts = Some(&parts[neighbours.offset(i)..neighbours.offset(i + 1)]);
             }
             *ui = self.sum_terms(&agent);
         };
