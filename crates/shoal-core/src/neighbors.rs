@@ -247,7 +247,10 @@ impl<const D: usize> VerletLists<D> {
         }
         // A 2 % margin on half the skin covers rounding in the distances; NaN counts as moved.
         let limit = (0.49 * skin) * (0.49 * skin);
-        let moved = |(a, b): (&Vector<D>, &Vector<D>)| !((*a - *b).norm_squared() <= limit);
+        let moved = |(a, b): (&Vector<D>, &Vector<D>)| {
+            let d2 = (*a - *b).norm_squared();
+            d2 > limit || d2.is_nan()
+        };
         if q.len() >= crate::control::PARALLEL_MIN_AGENTS {
             q.par_iter().zip(&self.built_at).any(moved)
         } else {
