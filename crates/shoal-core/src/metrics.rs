@@ -127,30 +127,28 @@ impl Metrics {
             if record.arrival_time.is_nan() && (qi - target).norm_squared() <= safe2 {
                 record.arrival_time = t;
             }
-            // This agent's closest neighbour of higher index: (distance, j), compared squared.
-            let mut closest = (f64::INFINITY, 0usize);
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                if j > i {
-                    let s2 = (q[j] - qi).norm_squared();
-                    if s2 < closest.0 {
-                        closest = (s2, j);
-                    }
-                }
-            }
-            (closest.0.sqrt(), closest.1)
         };
-        let closest: Vec<(f64, usize)> = if q.len() >= PARALLEL_MIN_AGENTS {
+        if q.len() >= PARALLEL_MIN_AGENTS {
             self.agents
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(256)
-                .map(one)
-                .collect()
+                .for_each(one);
         } else {
-            self.agents.iter_mut().enumerate().map(one).collect()
-        };
-        for (i, (s, j)) in closest.into_iter().enumerate() {
+            self.agents.iter_mut().enumerate().for_each(one);
+        }
+        // The first agent whose closest neighbour is the nearest of all has that neighbour at a higher
+        // index (a lower one would come first), so this is the lowest pair at the smallest separation.
+        let mut nearest: Option<(f64, usize, usize)> = None;
+        for i in 0..q.len() {
+            if let Some((s2, j)) = neighbours.closest(i) {
+                if nearest.is_none_or(|(best, _, _)| s2 < best) {
+                    nearest = Some((s2, i, j));
+                }
+            }
+        }
+        if let Some((s2, i, j)) = nearest {
+            let s = s2.sqrt();
             if s < self.min_separation {
                 self.min_separation = s;
                 self.min_separation_time = t;

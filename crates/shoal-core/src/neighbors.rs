@@ -18,7 +18,12 @@ pub struct Neighbours {
     lens: Vec<u32>,
     ids: Vec<u32>,
     pairs: usize,
+    /// Per agent, its closest neighbour as (squared distance (m²), index), the lowest index on ties;
+    /// (+∞, u32::MAX) without neighbours.
+    closest: Vec<(f64, u32)>,
 }
+
+const NO_NEIGHBOUR: (f64, u32) = (f64::INFINITY, u32::MAX);
 
 impl Neighbours {
     /// Neighbours of agent i, in increasing index order.
@@ -36,13 +41,32 @@ impl Neighbours {
         self.pairs
     }
 
-    /// Lists filled back to back: each agent's room is exactly its list.
-    fn set_packed(&mut self, n: usize) {
+    /// Agent i's closest neighbour: (squared distance (m²), index), the lowest index on ties; None
+    /// without any.
+    #[inline]
+    pub fn closest(&self, i: usize) -> Option<(f64, usize)> {
+        match self.closest.get(i) {
+            Some(&(s2, j)) if j != u32::MAX => Some((s2, j as usize)),
+            _ => None,
+        }
+    }
+
+    /// Lists filled back to back (each agent's room is exactly its list), for positions `q`.
+    fn set_packed<const D: usize>(&mut self, q: &[Vector<D>]) {
+        let n = q.len();
         self.lens.clear();
         self.lens
             .extend(self.offsets.windows(2).map(|w| (w[1] - w[0]) as u32));
         self.lens.resize(n, 0);
         self.pairs = self.ids.len();
+        self.closest.clear();
+        for (i, &qi) in q.iter().enumerate() {
+            let mut best = NO_NEIGHBOUR;
+            for &j in self.of(i) {
+                closer(&mut best, (q[j as usize] - qi).norm_squared(), j);
+            }
+            self.closest.push(best);
+        }
     }
 
     /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
@@ -66,7 +90,15 @@ impl Neighbours {
             }
             out.offsets.push(out.ids.len());
         }
-        out.set_packed(q.len());
+        out.set_packed(q);
+    }
+}
+
+/// Keeps (s2, j) in `best` if it is closer; lists run in increasing j, so ties keep the lowest j.
+#[inline]
+fn closer(best: &mut (f64, u32), s2: f64, j: u32) {
+    if s2 < best.0 {
+        *best = (s2, j);
     }
 }
 
@@ -95,7 +127,7 @@ impl CellList {
         out.ids.clear();
         if r <= 0.0 || n == 0 {
             out.offsets.resize(n + 1, 0);
-            out.set_packed(n);
+            out.set_packed(q);
             return;
         }
         if n <= BRUTE_FORCE_MAX {
@@ -199,7 +231,7 @@ impl CellList {
                 at += count as usize;
             }
         }
-        out.set_packed(n);
+        out.set_packed(q);
     }
 }
 
@@ -264,19 +296,23 @@ impl<const D: usize> VerletLists<D> {
         out.offsets.clone_from(&candidates.offsets);
         out.ids.resize(candidates.ids.len(), 0);
         out.lens.resize(n, 0);
+        out.closest.resize(n, NO_NEIGHBOUR);
         let r2 = r * r;
-        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32]| -> usize {
+        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32], closest: &mut [(f64, u32)]| {
             let base = candidates.offsets[first];
             let mut pairs = 0;
-            for (k, len) in lens.iter_mut().enumerate() {
+            for (k, (len, best)) in lens.iter_mut().zip(closest).enumerate() {
                 let i = first + k;
                 let qi = q[i];
                 let room = &mut ids[candidates.offsets[i] - base..];
                 let mut kept = 0;
+                *best = NO_NEIGHBOUR;
                 for &j in candidates.of(i) {
-                    if (q[j as usize] - qi).norm_squared() < r2 {
+                    let s2 = (q[j as usize] - qi).norm_squared();
+                    if s2 < r2 {
                         room[kept] = j;
                         kept += 1;
+                        closer(best, s2, j);
                     }
                 }
                 *len = kept as u32;
@@ -285,7 +321,7 @@ impl<const D: usize> VerletLists<D> {
             pairs
         };
         out.pairs = if n < crate::control::PARALLEL_MIN_AGENTS {
-            keep(0, &mut out.ids, &mut out.lens)
+            keep(0, &mut out.ids, &mut out.lens, &mut out.closest)
         } else {
             // Chunks of agents own disjoint ranges of the storage.
             let mut rooms = Vec::with_capacity(n.div_ceil(CHUNK));
@@ -299,7 +335,8 @@ impl<const D: usize> VerletLists<D> {
             rooms
                 .into_par_iter()
                 .zip(out.lens.par_chunks_mut(CHUNK))
-                .map(|((lo, ids), lens)| keep(lo, ids, lens))
+                .zip(out.closest.par_chunks_mut(CHUNK))
+                .map(|(((lo, ids), lens), closest)| keep(lo, ids, lens, closest))
                 .sum()
         };
     }

@@ -54,10 +54,16 @@ pub fn power(x: f64, e: f64) -> f64 {
 /// Bump function ρ_h: 1 on [0, h), a half cosine down to 0 on [h, 1], 0 elsewhere. C¹, values in [0, 1].
 #[inline]
 pub fn bump(z: f64, h: f64) -> f64 {
+    bump_scaled(z, h, 1.0 / (1.0 - h))
+}
+
+/// [`bump`] with `1/(1 − h)` given, for callers that evaluate it for many z.
+#[inline]
+fn bump_scaled(z: f64, h: f64, inv_width: f64) -> f64 {
     if (0.0..h).contains(&z) {
         1.0
     } else if (h..=1.0).contains(&z) {
-        0.5 * (1.0 + cos_pi((z - h) / (1.0 - h)))
+        0.5 * (1.0 + cos_pi((z - h) * inv_width))
     } else {
         0.0
     }
@@ -109,17 +115,23 @@ pub struct PairAction {
     pub b: f64,
     /// `c = |a−b|/√(4ab)`
     c: f64,
+    /// `1/r_α` and `1/(1 − h)`: the pair loop multiplies instead of dividing.
+    inv_r_alpha: f64,
+    inv_width: f64,
 }
 
 impl PairAction {
     pub fn new(epsilon: f64, d: f64, r: f64, h: f64, a: f64, b: f64) -> Self {
+        let r_alpha = sigma_norm_scalar(r, epsilon);
         PairAction {
-            r_alpha: sigma_norm_scalar(r, epsilon),
+            r_alpha,
             d_alpha: sigma_norm_scalar(d, epsilon),
             h,
             a,
             b,
             c: (a - b).abs() / (4.0 * a * b).sqrt(),
+            inv_r_alpha: 1.0 / r_alpha,
+            inv_width: 1.0 / (1.0 - h),
         }
     }
 
@@ -138,7 +150,7 @@ impl PairAction {
     /// Adjacency weight `a_ij = ρ_h(z/r_α)`.
     #[inline]
     pub fn adjacency(&self, z: f64) -> f64 {
-        bump(z / self.r_alpha, self.h)
+        bump_scaled(z * self.inv_r_alpha, self.h, self.inv_width)
     }
 
     /// Pair potential `ψ_α(z) = ∫_{d_α}^{z} φ_α(s) ds` (m²/s² per unit gain), ≥ 0, constant for z ≥ r_α.

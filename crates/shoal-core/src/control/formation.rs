@@ -76,6 +76,7 @@ impl Formation {
             c1: self.c1_alpha,
             c2: self.c2_alpha,
             epsilon: self.epsilon,
+            inv_epsilon: 1.0 / self.epsilon,
             r_squared: self.r * self.r,
             action: PairAction::new(self.epsilon, self.d, self.r, self.h, self.a, self.b),
         }
@@ -87,6 +88,7 @@ pub(crate) struct PreparedFormation {
     pub c1: f64,
     pub c2: f64,
     pub epsilon: f64,
+    inv_epsilon: f64,
     pub r_squared: f64,
     pub action: PairAction,
 }
@@ -102,7 +104,7 @@ impl PreparedFormation {
             return (0.0, Vector::ZERO);
         }
         let root = (1.0 + self.epsilon * n2).sqrt();
-        let z_sigma = (root - 1.0) / self.epsilon;
+        let z_sigma = (root - 1.0) * self.inv_epsilon;
         let n_ij = z * (1.0 / root);
         let a = self.action.adjacency(z_sigma);
         (a, n_ij * (a * self.action.phi(z_sigma)))
