@@ -139,21 +139,19 @@ impl Metrics {
         }
         // The first agent whose closest neighbour is the nearest of all has that neighbour at a higher
         // index (a lower one would come first), so this is the lowest pair at the smallest separation.
-        let mut nearest: Option<(f64, usize, usize)> = None;
+        let mut nearest = (f64::INFINITY, 0, 0);
         for i in 0..q.len() {
             if let Some((s2, j)) = neighbours.closest(i) {
-                if nearest.is_none_or(|(best, _, _)| s2 < best) {
-                    nearest = Some((s2, i, j));
+                if s2 < nearest.0 {
+                    nearest = (s2, i, j);
                 }
             }
         }
-        if let Some((s2, i, j)) = nearest {
-            let s = s2.sqrt();
-            if s < self.min_separation {
-                self.min_separation = s;
-                self.min_separation_time = t;
-                self.min_separation_pair = (i as i64, j as i64);
-            }
+        let (s, i, j) = (nearest.0.sqrt(), nearest.1, nearest.2);
+        if s < self.min_separation {
+            self.min_separation = s;
+            self.min_separation_time = t;
+            self.min_separation_pair = (i as i64, j as i64);
         }
     }
 

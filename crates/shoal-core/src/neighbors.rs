@@ -41,6 +41,35 @@ impl Neighbours {
         self.pairs
     }
 
+    /// Where agent i's list starts in storage: entry k of `of(i)` is storage slot `slot(i) + k`.
+    #[inline]
+    pub fn slot(&self, i: usize) -> usize {
+        self.offsets[i]
+    }
+
+    /// Storage slots (one value per slot of `values`) cut into chunks of whole agents, as
+    /// (first agent, that chunk's slots), so the chunks can be filled in parallel.
+    pub fn chunks_mut<'a, T>(
+        &self,
+        mut values: &'a mut [T],
+        agents: usize,
+    ) -> Vec<(usize, &'a mut [T])> {
+        let n = self.lens.len();
+        let mut out = Vec::with_capacity(n.div_ceil(agents));
+        for lo in (0..n).step_by(agents.max(1)) {
+            let hi = (lo + agents).min(n);
+            let (head, tail) = values.split_at_mut(self.offsets[hi] - self.offsets[lo]);
+            out.push((lo, head));
+            values = tail;
+        }
+        out
+    }
+
+    /// Storage size: the slots values per entry must have.
+    pub fn slots(&self) -> usize {
+        self.ids.len()
+    }
+
     /// Agent i's closest neighbour: (squared distance (m²), index), the lowest index on ties; None
     /// without any.
     #[inline]
@@ -323,16 +352,8 @@ impl<const D: usize> VerletLists<D> {
         out.pairs = if n < crate::control::PARALLEL_MIN_AGENTS {
             keep(0, &mut out.ids, &mut out.lens, &mut out.closest)
         } else {
-            // Chunks of agents own disjoint ranges of the storage.
-            let mut rooms = Vec::with_capacity(n.div_ceil(CHUNK));
-            let mut rest: &mut [u32] = &mut out.ids;
-            for c in 0..n.div_ceil(CHUNK) {
-                let (lo, hi) = (c * CHUNK, ((c + 1) * CHUNK).min(n));
-                let (head, tail) = rest.split_at_mut(out.offsets[hi] - out.offsets[lo]);
-                rooms.push((lo, head));
-                rest = tail;
-            }
-            rooms
+            candidates
+                .chunks_mut(&mut out.ids, CHUNK)
                 .into_par_iter()
                 .zip(out.lens.par_chunks_mut(CHUNK))
                 .zip(out.closest.par_chunks_mut(CHUNK))

@@ -2,7 +2,7 @@
 //! step.
 
 use crate::acoustic::Acoustic;
-use crate::control::{Term, PARALLEL_MIN_AGENTS};
+use crate::control::{Scratch, Term, PARALLEL_MIN_AGENTS};
 use crate::error::{Error, Result};
 use crate::escape::Escape;
 use crate::metrics::{Metrics, DEFAULT_PROXIMITY_RANGE};
@@ -75,6 +75,7 @@ pub struct Simulation<const D: usize> {
     step: u64,
     search: VerletLists<D>,
     neighbours: Neighbours,
+    scratch: Scratch<D>,
     metrics: Metrics,
     lattice_spacing: Option<f64>,
 }
@@ -122,6 +123,7 @@ impl<const D: usize> Simulation<D> {
             step: 0,
             search: VerletLists::default(),
             neighbours: Neighbours::default(),
+            scratch: Scratch::default(),
             metrics: Metrics::new(n),
             lattice_spacing,
         };
@@ -214,6 +216,7 @@ impl<const D: usize> Simulation<D> {
                 &self.q,
                 &self.p,
                 &self.neighbours,
+                &mut self.scratch,
                 self.escape.as_ref().map(Escape::goals),
                 &mut self.u,
             );

@@ -1,7 +1,7 @@
 //! Properties of the engine that hold for any configuration.
 
 use proptest::prelude::*;
-use shoal_core::control::{Controller, Formation, Term};
+use shoal_core::control::{Controller, Formation, Scratch, Term};
 use shoal_core::neighbors::{CellList, Neighbours};
 use shoal_core::Vector;
 
@@ -23,7 +23,7 @@ fn controls(q: &[Vector<2>], p: &[Vector<2>]) -> Vec<Vector<2>> {
     let mut neighbours = Neighbours::default();
     CellList::default().build(q, controller.interaction_range(), &mut neighbours);
     let mut u = vec![Vector::ZERO; q.len()];
-    controller.control(q, p, &neighbours, &mut u);
+    controller.control(q, p, &neighbours, &mut Scratch::default(), &mut u);
     u
 }
 

@@ -8,6 +8,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use shoal_core::control::Scratch;
 use shoal_core::neighbors::{CellList, Neighbours};
 use shoal_core::{potentials, Error, Frames, Vector, World, WorldSpec};
 
@@ -241,19 +242,22 @@ struct Controller {
     dim: usize,
     cells: CellList,
     neighbours: Neighbours,
+    scratch2: Scratch<2>,
+    scratch3: Scratch<3>,
 }
 
 fn compute<const D: usize>(
     c: &shoal_core::Controller<D>,
     cells: &mut CellList,
     neighbours: &mut Neighbours,
+    scratch: &mut Scratch<D>,
     q: &[f64],
     p: &[f64],
 ) -> Vec<f64> {
     let (q, p) = (vectors::<D>(q), vectors::<D>(p));
     cells.build(&q, c.interaction_range(), neighbours);
     let mut u = vec![Vector::ZERO; q.len()];
-    c.control(&q, &p, neighbours, &mut u);
+    c.control(&q, &p, neighbours, scratch, &mut u);
     u.iter().flat_map(|v| v.0).collect()
 }
 
@@ -285,6 +289,8 @@ impl Controller {
             dim: spec.dim,
             cells: CellList::default(),
             neighbours: Neighbours::default(),
+            scratch2: Scratch::default(),
+            scratch3: Scratch::default(),
         })
     }
 
@@ -361,8 +367,22 @@ impl Controller {
         }
         let n = qs.len() / self.dim;
         let u = match &self.inner {
-            AnyController::D2(c) => compute(c, &mut self.cells, &mut self.neighbours, qs, ps),
-            AnyController::D3(c) => compute(c, &mut self.cells, &mut self.neighbours, qs, ps),
+            AnyController::D2(c) => compute(
+                c,
+                &mut self.cells,
+                &mut self.neighbours,
+                &mut self.scratch2,
+                qs,
+                ps,
+            ),
+            AnyController::D3(c) => compute(
+                c,
+                &mut self.cells,
+                &mut self.neighbours,
+                &mut self.scratch3,
+                qs,
+                ps,
+            ),
         };
         Ok(u.into_pyarray(py).reshape([n, self.dim])?.into_any())
     }

@@ -1,9 +1,11 @@
 //! Formation term u^α (Olfati-Saber Algorithm 1; Shoal's model §3.1, paper Eq. 12 corrected).
 
-use super::{check_positive, check_range, Agent};
+use super::{check_positive, check_range, Agent, PARALLEL_MIN_AGENTS};
 use crate::error::{Error, Result};
+use crate::neighbors::Neighbours;
 use crate::potentials::PairAction;
 use crate::vector::Vector;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// `u_i^α = c1α Σ_{j∈N_i} φ_α(‖q_j−q_i‖_σ) n_ij + c2α Σ_{j∈N_i} a_ij (p_j − p_i)`.
@@ -93,21 +95,67 @@ pub(crate) struct PreparedFormation {
     pub action: PairAction,
 }
 
+/// One neighbour pair's part of the formation term, `a_ij` and `a_ij φ(z_σ − d_α) n_ij`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairPart<const D: usize> {
+    a: f64,
+    gradient: Vector<D>,
+}
+
+/// The pair parts of a whole swarm, each computed once per unordered pair: stored for (i, j) with
+/// j > i, and found for j < i in j's list (the negated gradient of (j, i), which is the same bits).
+pub(crate) struct SharedPairs<'a, const D: usize> {
+    pub neighbours: &'a Neighbours,
+    pub upper: &'a [PairPart<D>],
+}
+
 impl PreparedFormation {
     /// `(a_ij, a_ij φ(z_σ − d_α) n_ij)` for separation `z = q_j − q_i`; zeros beyond r. For (j, i) it is
     /// `a_ij` and the negated gradient, bit for bit, since everything is computed from `q_j − q_i`,
     /// whose negation is exact: Σ_i u_i^α gradient parts cancel pairwise.
     #[inline]
-    fn pair<const D: usize>(&self, z: Vector<D>) -> (f64, Vector<D>) {
+    fn pair<const D: usize>(&self, z: Vector<D>) -> PairPart<D> {
         let n2 = z.norm_squared();
         if n2 >= self.r_squared {
-            return (0.0, Vector::ZERO);
+            return PairPart::default();
         }
         let root = (1.0 + self.epsilon * n2).sqrt();
         let z_sigma = (root - 1.0) * self.inv_epsilon;
         let n_ij = z * (1.0 / root);
         let a = self.action.adjacency(z_sigma);
-        (a, n_ij * (a * self.action.phi(z_sigma)))
+        PairPart {
+            a,
+            gradient: n_ij * (a * self.action.phi(z_sigma)),
+        }
+    }
+
+    /// Fills `upper` (one value per storage slot of `neighbours`) with the part of every entry (i, j)
+    /// with j > i; the other slots are left as they are.
+    pub(crate) fn upper_pair_parts<const D: usize>(
+        &self,
+        q: &[Vector<D>],
+        neighbours: &Neighbours,
+        upper: &mut Vec<PairPart<D>>,
+    ) {
+        const AGENTS_PER_CHUNK: usize = 256;
+        upper.resize(neighbours.slots(), PairPart::default());
+        let fill = |(first, parts): (usize, &mut [PairPart<D>])| {
+            let base = neighbours.slot(first);
+            for i in first..(first + AGENTS_PER_CHUNK).min(q.len()) {
+                let start = neighbours.slot(i) - base;
+                for (k, &j) in neighbours.of(i).iter().enumerate() {
+                    if j as usize > i {
+                        parts[start + k] = self.pair(q[j as usize] - q[i]);
+                    }
+                }
+            }
+        };
+        let chunks = neighbours.chunks_mut(upper, AGENTS_PER_CHUNK);
+        if q.len() >= PARALLEL_MIN_AGENTS {
+            chunks.into_par_iter().for_each(fill);
+        } else {
+            chunks.into_iter().for_each(fill);
+        }
     }
 
     #[inline]
@@ -115,10 +163,33 @@ impl PreparedFormation {
         let (qi, pi) = (agent.q, agent.p);
         let mut gradient = Vector::ZERO;
         let mut consensus = Vector::ZERO;
-        for (qj, pj) in agent.neighbours() {
-            let (a, g) = self.pair(qj - qi);
-            gradient += g;
-            consensus += (pj - pi) * a;
+        match (&agent.shared, agent.ids) {
+            (Some(shared), Some(ids)) => {
+                let (i, base) = (agent.index, shared.neighbours.slot(agent.index));
+                for (k, &j) in ids.iter().enumerate() {
+                    let j = j as usize;
+                    let part = if j > i {
+                        shared.upper[base + k]
+                    } else {
+                        let mirror = shared.neighbours.of(j).binary_search(&(i as u32));
+                        let e = shared.neighbours.slot(j)
+                            + mirror.expect("neighbour lists are symmetric");
+                        PairPart {
+                            a: shared.upper[e].a,
+                            gradient: -shared.upper[e].gradient,
+                        }
+                    };
+                    gradient += part.gradient;
+                    consensus += (agent.velocities[j] - pi) * part.a;
+                }
+            }
+            _ => {
+                for (qj, pj) in agent.neighbours() {
+                    let part = self.pair(qj - qi);
+                    gradient += part.gradient;
+                    consensus += (pj - pi) * part.a;
+                }
+            }
         }
         gradient * self.c1 + consensus * self.c2
     }

@@ -10,7 +10,7 @@ mod repulsion;
 mod target;
 
 pub use beta::BetaAgents;
-pub use formation::Formation;
+pub use formation::{Formation, PairPart};
 pub use repulsion::{
     ExponentialRepulsion, GeCuiRepulsion, KhatibRepulsion, PaperLiteralRepulsion, VelocityRepulsion,
 };
@@ -172,6 +172,9 @@ pub struct Agent<'a, const D: usize> {
     positions: &'a [Vector<D>],
     velocities: &'a [Vector<D>],
     ids: Option<&'a [u32]>,
+    /// The agent's index in the swarm and the swarm's shared pair parts, in the centralised form.
+    index: usize,
+    shared: Option<formation::SharedPairs<'a, D>>,
 }
 
 impl<'a, const D: usize> Agent<'a, D> {
@@ -193,6 +196,12 @@ impl<'a, const D: usize> Agent<'a, D> {
             (self.positions[j], self.velocities[j])
         })
     }
+}
+
+/// Buffers a centralised control evaluation reuses from step to step: the formation's pair parts.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch<const D: usize> {
+    upper: Vec<PairPart<D>>,
 }
 
 /// A validated control law with the world it acts in (target and obstacles).
@@ -307,6 +316,8 @@ impl<const D: usize> Controller<D> {
             positions,
             velocities,
             ids,
+            index: 0,
+            shared: None,
         }
     }
 
@@ -353,9 +364,10 @@ impl<const D: usize> Controller<D> {
         q: &[Vector<D>],
         p: &[Vector<D>],
         neighbours: &Neighbours,
+        scratch: &mut Scratch<D>,
         u: &mut [Vector<D>],
     ) {
-        self.control_toward(q, p, neighbours, None, u);
+        self.control_toward(q, p, neighbours, scratch, None, u);
     }
 
     /// As [`Controller::control`], with each agent's own goal `goals[i]` (m) in place of the target for
@@ -365,11 +377,26 @@ impl<const D: usize> Controller<D> {
         q: &[Vector<D>],
         p: &[Vector<D>],
         neighbours: &Neighbours,
+        scratch: &mut Scratch<D>,
         goals: Option<&[Vector<D>]>,
         u: &mut [Vector<D>],
     ) {
+        // With one formation term, its pair parts are computed once per unordered pair (same bits).
+        let mut formations = self.prepared.iter().filter_map(|t| match t {
+            Prepared::Formation(f) => Some(f),
+            _ => None,
+        });
+        let shared = match (formations.next(), formations.next()) {
+            (Some(f), None) => {
+                f.upper_pair_parts(q, neighbours, &mut scratch.upper);
+                Some(&scratch.upper[..])
+            }
+            _ => None,
+        };
         let one = |(i, ui): (usize, &mut Vector<D>)| {
             let mut agent = self.agent(q[i], p[i], q, p, Some(neighbours.of(i)));
+            agent.index = i;
+            agent.shared = shared.map(|upper| formation::SharedPairs { neighbours, upper });
             if let Some(goals) = goals {
                 agent.target = goals[i];
             }
