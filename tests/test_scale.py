@@ -45,6 +45,23 @@ def test_engine_equals_reference_at_2000_agents_with_the_index_on():
     assert np.max(np.abs(reference.exponential_repulsion(q, world["obstacles"], world["terms"][1]))) > 0.1
 
 
+def test_run_with_reused_neighbour_lists_equals_reference():
+    """The engine keeps candidate lists between steps and rebuilds them only when an AUV has moved far
+    enough; every step must still see exactly the reference's neighbours."""
+    scenario = bench.bench_scenario(1200, 60, seed=5)
+    q, p = scenario.initial_state()
+    p = np.random.default_rng(5).normal(0.0, 4.0, size=p.shape)
+    world = scenario.world()
+    steps = 40
+    sim = _core.Simulation(scenario.world_json(), q, p)
+    frames = sim.advance(steps, 10)
+    assert 1 < sim.neighbour_rebuilds < steps
+    oracle = reference.simulate(q, p, world, steps, record_every=10)
+    for key in ("q", "p", "u"):
+        scale = np.max(np.abs(oracle[key]))
+        assert np.max(np.abs(frames[key] - oracle[key])) <= 1e-10 * scale, key
+
+
 def test_streamed_trajectory_equals_the_in_memory_run(tmp_path, monkeypatch):
     scenario = swarm_scenario(200, 30, seed=5, duration=4.0, record_every=5)
     monkeypatch.setattr(io, "CHUNK_BYTES", 200 * 2 * 8 * 3 * 7)  # 7 frames a chunk: many row groups

@@ -51,8 +51,9 @@ def engine_steps(n: int) -> int:
 
 
 def engine_repeats(n: int) -> int:
-    """Timed runs per N (the best is kept): about 2·10^6 agent-steps in all, 1 to 20 runs."""
-    return int(max(1, min(20, 2_000_000 // (n * engine_steps(n)))))
+    """Timed runs per N (the best is kept, as for the baselines' steps): about 4·10^6 agent-steps in
+    all, 3 to 20 runs."""
+    return int(max(3, min(20, 4_000_000 // (n * engine_steps(n)))))
 
 
 def bench_scenario(n: int, obstacles: int, seed: int = 0):
@@ -83,6 +84,7 @@ def measure_engine(n: int, obstacles: int, threads: int | None) -> dict[str, Any
         sim.advance(steps, steps, threads)
         seconds = min(seconds, time.perf_counter() - start)
         neighbours_end = sim.neighbour_pairs / n
+        rebuilds = sim.neighbour_rebuilds
     return {
         "n": n,
         "steps": steps,
@@ -93,6 +95,7 @@ def measure_engine(n: int, obstacles: int, threads: int | None) -> dict[str, Any
         "ns_per_agent_step": 1e9 * seconds / (n * steps),
         "neighbours_per_agent": (neighbours_start + neighbours_end) / 2,
         "neighbours_per_agent_start_end": [neighbours_start, neighbours_end],
+        "neighbour_rebuilds": rebuilds,
         "peak_rss_mb": peak_rss_mb(),
     }
 

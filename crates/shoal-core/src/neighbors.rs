@@ -333,16 +333,20 @@ impl<const D: usize> VerletLists<D> {
             for (k, (len, best)) in lens.iter_mut().zip(closest).enumerate() {
                 let i = first + k;
                 let qi = q[i];
-                let room = &mut ids[candidates.offsets[i] - base..];
+                let ours = candidates.of(i);
+                let start = candidates.offsets[i] - base;
+                let room = &mut ids[start..start + ours.len()];
                 let mut kept = 0;
                 *best = NO_NEIGHBOUR;
-                for &j in candidates.of(i) {
+                // Written always, kept only within r: no branch on the distance to mispredict.
+                for &j in ours {
                     let s2 = (q[j as usize] - qi).norm_squared();
-                    if s2 < r2 {
-                        room[kept] = j;
-                        kept += 1;
-                        closer(best, s2, j);
-                    }
+                    let within = s2 < r2;
+                    room[kept] = j;
+                    kept += within as usize;
+                    let better = within & (s2 < best.0);
+                    best.0 = if better { s2 } else { best.0 };
+                    best.1 = if better { j } else { best.1 };
                 }
                 *len = kept as u32;
                 pairs += kept;

@@ -1000,8 +1000,9 @@ const MAX_CELLS_PER_OBSTACLE: u64 = 4096;
 pub struct ObstacleIndex {
     /// Every obstacle id, for queries when the index is off.
     all: Vec<u32>,
-    /// Cell side (m), 0 when the index is off.
+    /// Cell side (m), 0 when the index is off, and its inverse (1/m).
     cell: f64,
+    inv_cell: f64,
     mask: u64,
     starts: Vec<u32>,
     ids: Vec<u32>,
@@ -1087,6 +1088,7 @@ impl ObstacleIndex {
         ObstacleIndex {
             all,
             cell,
+            inv_cell: inv,
             mask,
             starts,
             ids,
@@ -1099,7 +1101,7 @@ impl ObstacleIndex {
         if self.cell == 0.0 {
             return &self.all;
         }
-        let b = (hash(cell_of(q, 1.0 / self.cell)) & self.mask) as usize;
+        let b = (hash(cell_of(q, self.inv_cell)) & self.mask) as usize;
         &self.ids[self.starts[b] as usize..self.starts[b + 1] as usize]
     }
 }

@@ -166,6 +166,11 @@ impl<const D: usize> Simulation<D> {
         &self.neighbours
     }
 
+    /// How many times the neighbour candidates were searched anew (the other steps only filtered them).
+    pub fn neighbour_rebuilds(&self) -> u64 {
+        self.search.rebuilds()
+    }
+
     /// Stalls detected and escapes begun per AUV, when the world detects stalls.
     pub fn escape(&self) -> Option<&Escape<D>> {
         self.escape.as_ref()

@@ -166,6 +166,12 @@ impl Simulation {
         with_sim!(&self.inner, s => s.neighbours().pair_count())
     }
 
+    /// How many steps searched the neighbour candidates anew (the others only filtered them).
+    #[getter]
+    fn neighbour_rebuilds(&self) -> u64 {
+        with_sim!(&self.inner, s => s.neighbour_rebuilds())
+    }
+
     #[getter]
     fn step(&self) -> u64 {
         with_sim!(&self.inner, s => s.step_count())

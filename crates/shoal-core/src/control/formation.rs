@@ -142,11 +142,13 @@ impl PreparedFormation {
         let fill = |(first, parts): (usize, &mut [PairPart<D>])| {
             let base = neighbours.slot(first);
             for i in first..(first + AGENTS_PER_CHUNK).min(q.len()) {
+                let ids = neighbours.of(i);
+                // Lists are sorted: the entries with j > i are a suffix, so no per-entry branch.
+                let lower = lower_count(ids, i);
                 let start = neighbours.slot(i) - base;
-                for (k, &j) in neighbours.of(i).iter().enumerate() {
-                    if j as usize > i {
-                        parts[start + k] = self.pair(q[j as usize] - q[i]);
-                    }
+                let room = &mut parts[start + lower..start + ids.len()];
+                for (part, &j) in room.iter_mut().zip(&ids[lower..]) {
+                    *part = self.pair(q[j as usize] - q[i]);
                 }
             }
         };
@@ -165,15 +167,16 @@ impl PreparedFormation {
         let mut consensus = Vector::ZERO;
         match (&agent.shared, agent.ids) {
             (Some(shared), Some(ids)) => {
-                let (i, base) = (agent.index, shared.neighbours.slot(agent.index));
+                let (i, nb) = (agent.index, shared.neighbours);
+                let base = nb.slot(i);
                 for (k, &j) in ids.iter().enumerate() {
                     let j = j as usize;
                     let part = if j > i {
                         shared.upper[base + k]
                     } else {
-                        let mirror = shared.neighbours.of(j).binary_search(&(i as u32));
-                        let e = shared.neighbours.slot(j)
-                            + mirror.expect("neighbour lists are symmetric");
+                        // The part of (j, i), found at i's place in j's sorted list, negated.
+                        let place = nb.of(j).binary_search(&(i as u32));
+                        let e = nb.slot(j) + place.expect("neighbour lists are symmetric");
                         PairPart {
                             a: shared.upper[e].a,
                             gradient: -shared.upper[e].gradient,
@@ -193,4 +196,10 @@ impl PreparedFormation {
         }
         gradient * self.c1 + consensus * self.c2
     }
+}
+
+/// How many entries of the sorted list `ids` are below i (a branch-free count).
+#[inline]
+fn lower_count(ids: &[u32], i: usize) -> usize {
+    ids.iter().filter(|&&j| (j as usize) < i).count()
 }
