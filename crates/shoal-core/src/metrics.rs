@@ -137,21 +137,22 @@ impl Metrics {
         } else {
             self.agents.iter_mut().enumerate().for_each(one);
         }
-        // The first agent whose closest neighbour is the nearest of all has that neighbour at a higher
-        // index (a lower one would come first), so this is the lowest pair at the smallest separation.
-        let mut nearest = (f64::INFINITY, 0, 0);
+        // The first agent at the smallest separation has its closest neighbour at a higher index (a lower
+        // one would come first), so this is the lowest pair at that separation.
+        let (mut s2, mut first) = (f64::INFINITY, 0);
         for i in 0..q.len() {
-            if let Some((s2, j)) = neighbours.closest(i) {
-                if s2 < nearest.0 {
-                    nearest = (s2, i, j);
-                }
+            let nearest = neighbours.nearest_squared(i);
+            if nearest < s2 {
+                (s2, first) = (nearest, i);
             }
         }
-        let (s, i, j) = (nearest.0.sqrt(), nearest.1, nearest.2);
-        if s < self.min_separation {
-            self.min_separation = s;
-            self.min_separation_time = t;
-            self.min_separation_pair = (i as i64, j as i64);
+        if let Some(j) = neighbours.closest(first, q) {
+            let s = s2.sqrt();
+            if s < self.min_separation {
+                self.min_separation = s;
+                self.min_separation_time = t;
+                self.min_separation_pair = (first as i64, j as i64);
+            }
         }
     }
 

@@ -18,12 +18,9 @@ pub struct Neighbours {
     lens: Vec<u32>,
     ids: Vec<u32>,
     pairs: usize,
-    /// Per agent, its closest neighbour as (squared distance (m²), index), the lowest index on ties;
-    /// (+∞, u32::MAX) without neighbours.
-    closest: Vec<(f64, u32)>,
+    /// Per agent, the squared distance (m²) to its closest neighbour; +∞ without neighbours.
+    nearest: Vec<f64>,
 }
-
-const NO_NEIGHBOUR: (f64, u32) = (f64::INFINITY, u32::MAX);
 
 impl Neighbours {
     /// Neighbours of agent i, in increasing index order.
@@ -70,14 +67,19 @@ impl Neighbours {
         self.ids.len()
     }
 
-    /// Agent i's closest neighbour: (squared distance (m²), index), the lowest index on ties; None
-    /// without any.
+    /// Squared distance (m²) from agent i to its closest neighbour; +∞ without any.
     #[inline]
-    pub fn closest(&self, i: usize) -> Option<(f64, usize)> {
-        match self.closest.get(i) {
-            Some(&(s2, j)) if j != u32::MAX => Some((s2, j as usize)),
-            _ => None,
-        }
+    pub fn nearest_squared(&self, i: usize) -> f64 {
+        self.nearest.get(i).copied().unwrap_or(f64::INFINITY)
+    }
+
+    /// Agent i's closest neighbour at positions `q`, the lowest index on ties; None without any.
+    pub fn closest<const D: usize>(&self, i: usize, q: &[Vector<D>]) -> Option<usize> {
+        let s2 = self.nearest_squared(i);
+        self.of(i)
+            .iter()
+            .find(|&&j| (q[j as usize] - q[i]).norm_squared() == s2)
+            .map(|&j| j as usize)
     }
 
     /// Lists filled back to back (each agent's room is exactly its list), for positions `q`.
@@ -88,13 +90,13 @@ impl Neighbours {
             .extend(self.offsets.windows(2).map(|w| (w[1] - w[0]) as u32));
         self.lens.resize(n, 0);
         self.pairs = self.ids.len();
-        self.closest.clear();
+        self.nearest.clear();
         for (i, &qi) in q.iter().enumerate() {
-            let mut best = NO_NEIGHBOUR;
-            for &j in self.of(i) {
-                closer(&mut best, (q[j as usize] - qi).norm_squared(), j);
-            }
-            self.closest.push(best);
+            let nearest = self
+                .of(i)
+                .iter()
+                .map(|&j| (q[j as usize] - qi).norm_squared());
+            self.nearest.push(nearest.fold(f64::INFINITY, f64::min));
         }
     }
 
@@ -120,14 +122,6 @@ impl Neighbours {
             out.offsets.push(out.ids.len());
         }
         out.set_packed(q);
-    }
-}
-
-/// Keeps (s2, j) in `best` if it is closer; lists run in increasing j, so ties keep the lowest j.
-#[inline]
-fn closer(best: &mut (f64, u32), s2: f64, j: u32) {
-    if s2 < best.0 {
-        *best = (s2, j);
     }
 }
 
@@ -325,43 +319,42 @@ impl<const D: usize> VerletLists<D> {
         out.offsets.clone_from(&candidates.offsets);
         out.ids.resize(candidates.ids.len(), 0);
         out.lens.resize(n, 0);
-        out.closest.resize(n, NO_NEIGHBOUR);
+        out.nearest.resize(n, f64::INFINITY);
         let r2 = r * r;
-        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32], closest: &mut [(f64, u32)]| {
+        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32], nearest: &mut [f64]| {
             let base = candidates.offsets[first];
             let mut pairs = 0;
-            for (k, (len, best)) in lens.iter_mut().zip(closest).enumerate() {
+            for (k, (len, nearest)) in lens.iter_mut().zip(nearest).enumerate() {
                 let i = first + k;
                 let qi = q[i];
                 let ours = candidates.of(i);
                 let start = candidates.offsets[i] - base;
                 let room = &mut ids[start..start + ours.len()];
                 let mut kept = 0;
-                *best = NO_NEIGHBOUR;
+                let mut closest = f64::INFINITY;
                 // Written always, kept only within r: no branch on the distance to mispredict.
                 for &j in ours {
                     let s2 = (q[j as usize] - qi).norm_squared();
-                    let within = s2 < r2;
                     room[kept] = j;
-                    kept += within as usize;
-                    let better = within & (s2 < best.0);
-                    best.0 = if better { s2 } else { best.0 };
-                    best.1 = if better { j } else { best.1 };
+                    kept += (s2 < r2) as usize;
+                    closest = closest.min(s2);
                 }
+                // The closest candidate is a neighbour if any candidate is.
+                *nearest = if kept > 0 { closest } else { f64::INFINITY };
                 *len = kept as u32;
                 pairs += kept;
             }
             pairs
         };
         out.pairs = if n < crate::control::PARALLEL_MIN_AGENTS {
-            keep(0, &mut out.ids, &mut out.lens, &mut out.closest)
+            keep(0, &mut out.ids, &mut out.lens, &mut out.nearest)
         } else {
             candidates
                 .chunks_mut(&mut out.ids, CHUNK)
                 .into_par_iter()
                 .zip(out.lens.par_chunks_mut(CHUNK))
-                .zip(out.closest.par_chunks_mut(CHUNK))
-                .map(|(((lo, ids), lens), closest)| keep(lo, ids, lens, closest))
+                .zip(out.nearest.par_chunks_mut(CHUNK))
+                .map(|(((lo, ids), lens), nearest)| keep(lo, ids, lens, nearest))
                 .sum()
         };
     }
@@ -384,6 +377,16 @@ mod tests {
         let brute = Neighbours::brute_force(q, r);
         for i in 0..q.len() {
             assert_eq!(got.of(i), brute.of(i), "agent {i}");
+            // The closest neighbour: the lowest index at the smallest distance.
+            let distance = |j: &u32| (q[*j as usize] - q[i]).norm_squared();
+            let smallest = brute
+                .of(i)
+                .iter()
+                .map(distance)
+                .fold(f64::INFINITY, f64::min);
+            let first = brute.of(i).iter().position(|j| distance(j) == smallest);
+            assert_eq!(got.nearest_squared(i), smallest);
+            assert_eq!(got.closest(i, q), first.map(|k| brute.of(i)[k] as usize));
         }
         assert_eq!(got.pair_count(), brute.pair_count());
     }
