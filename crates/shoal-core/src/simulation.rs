@@ -264,6 +264,16 @@ impl<const D: usize> Simulation<D> {
     /// Advances `steps` steps. Frames are taken at every step number divisible by `record_every`
     /// (step 0 included, on the first call), each with the state and the control evaluated at it.
     pub fn advance(&mut self, steps: u64, record_every: u64, frames: &mut Frames) {
+        if self.q.len() >= PARALLEL_MIN_AGENTS {
+            // The loop runs on a pool thread, so each parallel pass splits its work there rather
+            // than waking the pool from outside and sleeping until it is done.
+            rayon::scope(|_| self.advance_here(steps, record_every, frames));
+        } else {
+            self.advance_here(steps, record_every, frames);
+        }
+    }
+
+    fn advance_here(&mut self, steps: u64, record_every: u64, frames: &mut Frames) {
         let every = record_every.max(1);
         let first = self.step + 1;
         let last = self.step + steps;
