@@ -2,7 +2,8 @@
 
 For each N it runs the `swarm` family (the paper's full control law, ~10 neighbours per agent, 200
 obstacles by default) in a child process, so that each N's peak memory is its own, and prints
-agent-steps per second, time per step, neighbours per agent and peak RSS. Each timed run starts from
+agent-steps per second, time per step, neighbours per agent, peak RSS and (in `--json`) how many
+steps searched the neighbour candidates anew (`neighbour_rebuilds`). Each timed run starts from
 the initial state and lasts 2 s of simulated time (the best of several runs is kept), so the engine and
 the baselines are timed on the same swarm; the engine's time includes its per-step metrics. In the same run it times
 two NumPy implementations of the same law as a researcher would write them: dense O(N²) pairs
