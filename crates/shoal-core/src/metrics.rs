@@ -91,15 +91,18 @@ impl Metrics {
         self.agents.iter().map(field).collect()
     }
 
-    /// Measures the state at time t: clearances, arrivals and separations (in parallel for large swarms;
-    /// each agent's record depends only on its own data, and ties in the separation go to the lowest pair,
-    /// so the result does not depend on the thread count).
+    /// Measures the state at time t: clearances, arrivals and separations, and, with `step` = (dt (s),
+    /// the velocities p reached, the control u applied), the step that led to it: path length and
+    /// control effort. In parallel for large swarms; each agent's record depends only on its own data,
+    /// and ties in the separation go to the lowest pair, so the result does not depend on the thread
+    /// count.
     pub fn observe_state<const D: usize>(
         &mut self,
         world: &World<D>,
         t: f64,
         q: &[Vector<D>],
         neighbours: &Neighbours,
+        step: Option<(f64, &[Vector<D>], &[Vector<D>])>,
     ) {
         let controller = &world.controller;
         let obstacles = controller.obstacles();
@@ -107,6 +110,10 @@ impl Metrics {
         let safe2 = world.safe_radius * world.safe_radius;
         let one = |(i, record): (usize, &mut AgentRecord)| {
             let qi = q[i];
+            if let Some((dt, p, u)) = step {
+                record.path_length += dt * p[i].norm();
+                record.control_effort += dt * u[i].norm_squared();
+            }
             for &k in controller.nearby_obstacles(qi) {
                 let obstacle = &obstacles[k as usize];
                 // For a disc, only a centre distance below (current minimum + R) can set a new
@@ -153,26 +160,6 @@ impl Metrics {
                 self.min_separation_time = t;
                 self.min_separation_pair = (first as i64, j as i64);
             }
-        }
-    }
-
-    /// Accounts for one integration step: the control `u` applied for dt and the new velocities `p`.
-    pub fn observe_step<const D: usize>(&mut self, dt: f64, p: &[Vector<D>], u: &[Vector<D>]) {
-        let one = |(record, (pi, ui)): (&mut AgentRecord, (&Vector<D>, &Vector<D>))| {
-            record.path_length += dt * pi.norm();
-            record.control_effort += dt * ui.norm_squared();
-        };
-        if p.len() >= PARALLEL_MIN_AGENTS {
-            self.agents
-                .par_iter_mut()
-                .zip(p.par_iter().zip(u.par_iter()))
-                .with_min_len(256)
-                .for_each(one);
-        } else {
-            self.agents
-                .iter_mut()
-                .zip(p.iter().zip(u.iter()))
-                .for_each(one);
         }
     }
 

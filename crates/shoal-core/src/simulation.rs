@@ -127,7 +127,7 @@ impl<const D: usize> Simulation<D> {
             metrics: Metrics::new(n),
             lattice_spacing,
         };
-        sim.evaluate();
+        sim.evaluate(false);
         Ok(sim)
     }
 
@@ -193,10 +193,14 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Phase one at the current state (obstacles already where they are at this time): neighbours, every
-    /// agent's control, and the state's measures.
-    fn evaluate(&mut self) {
+    /// agent's control, and the state's measures (with those of the step just taken, if `stepped`).
+    fn evaluate(&mut self, stepped: bool) {
         let range = self.proximity_range();
         self.search.update(&self.q, range, &mut self.neighbours);
+        // Before the new controls replace the ones the step applied.
+        let step = stepped.then_some((self.world.dt, &self.p[..], &self.u[..]));
+        self.metrics
+            .observe_state(&self.world, self.time(), &self.q, &self.neighbours, step);
         if let Some(acoustic) = &mut self.acoustic {
             acoustic.update(self.step, &self.q, &self.p);
             let (c, q, p, known) = (&self.world.controller, &self.q, &self.p, &acoustic.known);
@@ -238,9 +242,6 @@ impl<const D: usize> Simulation<D> {
                 self.world.dt,
             );
         }
-        let t = self.time();
-        self.metrics
-            .observe_state(&self.world, t, &self.q, &self.neighbours);
     }
 
     fn record(&mut self, frames: &mut Frames) {
@@ -310,11 +311,10 @@ impl<const D: usize> Simulation<D> {
                     *qi += ci * dt;
                 }
             }
-            self.metrics.observe_step(self.world.dt, &self.p, &self.u);
             self.step += 1;
             let t = self.time();
             self.world.controller.set_time(t);
-            self.evaluate();
+            self.evaluate(true);
             if self.step % every == 0 {
                 self.record(frames);
             }
