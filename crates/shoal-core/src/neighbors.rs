@@ -280,6 +280,20 @@ pub struct VerletLists<const D: usize> {
 impl<const D: usize> VerletLists<D> {
     /// Fills `out` with the neighbours within `r` (m) of every agent at positions `q`.
     pub fn update(&mut self, q: &[Vector<D>], r: f64, out: &mut Neighbours) {
+        self.update_with(q, r, out, &mut Vec::<()>::new(), |_, _, _| {});
+    }
+
+    /// As [`Self::update`], and calls `each(i, neighbours of i, i's room in values)` right after each
+    /// agent's list is found, while its data is in cache; `values` holds one entry per storage slot
+    /// (the room of agent i is as long as its candidate list).
+    pub fn update_with<T: Clone + Default + Send>(
+        &mut self,
+        q: &[Vector<D>],
+        r: f64,
+        out: &mut Neighbours,
+        values: &mut Vec<T>,
+        each: impl Fn(usize, &[u32], &mut [T]) + Sync,
+    ) {
         let skin = SKIN * r;
         if self.stale(q, r, skin) {
             self.cells.build(q, r + skin, &mut self.candidates);
@@ -288,7 +302,7 @@ impl<const D: usize> VerletLists<D> {
             self.range = r;
             self.rebuilds += 1;
         }
-        self.filter(q, r, out);
+        self.filter(q, r, out, values, each);
     }
 
     /// How many times the candidates were found anew.
@@ -314,14 +328,26 @@ impl<const D: usize> VerletLists<D> {
     }
 
     /// Keeps the candidates within r, each list in the room of its candidates (so in index order).
-    fn filter(&self, q: &[Vector<D>], r: f64, out: &mut Neighbours) {
+    fn filter<T: Clone + Default + Send>(
+        &self,
+        q: &[Vector<D>],
+        r: f64,
+        out: &mut Neighbours,
+        values: &mut Vec<T>,
+        each: impl Fn(usize, &[u32], &mut [T]) + Sync,
+    ) {
         let (n, candidates) = (q.len(), &self.candidates);
         out.offsets.clone_from(&candidates.offsets);
         out.ids.resize(candidates.ids.len(), 0);
         out.lens.resize(n, 0);
         out.nearest.resize(n, f64::INFINITY);
+        values.resize(candidates.ids.len(), T::default());
         let r2 = r * r;
-        let keep = |first: usize, ids: &mut [u32], lens: &mut [u32], nearest: &mut [f64]| {
+        let keep = |first: usize,
+                    ids: &mut [u32],
+                    values: &mut [T],
+                    lens: &mut [u32],
+                    nearest: &mut [f64]| {
             let base = candidates.offsets[first];
             let mut pairs = 0;
             for (k, (len, nearest)) in lens.iter_mut().zip(nearest).enumerate() {
@@ -343,18 +369,22 @@ impl<const D: usize> VerletLists<D> {
                 *nearest = if kept > 0 { closest } else { f64::INFINITY };
                 *len = kept as u32;
                 pairs += kept;
+                each(i, &room[..kept], &mut values[start..start + ours.len()]);
             }
             pairs
         };
         out.pairs = if n < crate::control::PARALLEL_MIN_AGENTS {
-            keep(0, &mut out.ids, &mut out.lens, &mut out.nearest)
+            keep(0, &mut out.ids, values, &mut out.lens, &mut out.nearest)
         } else {
             candidates
                 .chunks_mut(&mut out.ids, CHUNK)
                 .into_par_iter()
+                .zip(candidates.chunks_mut(values, CHUNK))
                 .zip(out.lens.par_chunks_mut(CHUNK))
                 .zip(out.nearest.par_chunks_mut(CHUNK))
-                .map(|(((lo, ids), lens), nearest)| keep(lo, ids, lens, nearest))
+                .map(|((((lo, ids), (_, values)), lens), nearest)| {
+                    keep(lo, ids, values, lens, nearest)
+                })
                 .sum()
         };
     }

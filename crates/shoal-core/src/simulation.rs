@@ -196,7 +196,18 @@ impl<const D: usize> Simulation<D> {
     /// agent's control, and the state's measures (with those of the step just taken, if `stepped`).
     fn evaluate(&mut self, stepped: bool) {
         let range = self.proximity_range();
-        self.search.update(&self.q, range, &mut self.neighbours);
+        if self.acoustic.is_some() {
+            // Controls then come from the states received, not from these lists' pair parts.
+            self.search.update(&self.q, range, &mut self.neighbours);
+        } else {
+            self.world.controller.search_neighbours(
+                &mut self.search,
+                &self.q,
+                range,
+                &mut self.neighbours,
+                &mut self.scratch,
+            );
+        }
         // Before the new controls replace the ones the step applied.
         let step = stepped.then_some((self.world.dt, &self.p[..], &self.u[..]));
         self.metrics
@@ -221,11 +232,11 @@ impl<const D: usize> Simulation<D> {
                 self.u.iter_mut().enumerate().for_each(one);
             }
         } else {
-            self.world.controller.control_toward(
+            self.world.controller.control_with_pair_parts(
                 &self.q,
                 &self.p,
                 &self.neighbours,
-                &mut self.scratch,
+                &self.scratch,
                 self.escape.as_ref().map(Escape::goals),
                 &mut self.u,
             );

@@ -142,14 +142,8 @@ impl PreparedFormation {
         let fill = |(first, parts): (usize, &mut [PairPart<D>])| {
             let base = neighbours.slot(first);
             for i in first..(first + AGENTS_PER_CHUNK).min(q.len()) {
-                let ids = neighbours.of(i);
-                // Lists are sorted: the entries with j > i are a suffix, so no per-entry branch.
-                let lower = lower_count(ids, i);
                 let start = neighbours.slot(i) - base;
-                let room = &mut parts[start + lower..start + ids.len()];
-                for (part, &j) in room.iter_mut().zip(&ids[lower..]) {
-                    *part = self.pair(q[j as usize] - q[i]);
-                }
+                self.upper_pair_parts_of(q, i, neighbours.of(i), &mut parts[start..]);
             }
         };
         let chunks = neighbours.chunks_mut(upper, AGENTS_PER_CHUNK);
@@ -157,6 +151,23 @@ impl PreparedFormation {
             chunks.into_par_iter().for_each(fill);
         } else {
             chunks.into_iter().for_each(fill);
+        }
+    }
+
+    /// The parts of agent i's entries (i, j) with j > i, for its sorted list `ids`, into `room` (one
+    /// slot per entry, aligned with `ids`); the other slots are left as they are.
+    #[inline]
+    pub(crate) fn upper_pair_parts_of<const D: usize>(
+        &self,
+        q: &[Vector<D>],
+        i: usize,
+        ids: &[u32],
+        room: &mut [PairPart<D>],
+    ) {
+        // Lists are sorted: the entries with j > i are a suffix, so no per-entry branch.
+        let lower = lower_count(ids, i);
+        for (part, &j) in room[lower..ids.len()].iter_mut().zip(&ids[lower..]) {
+            *part = self.pair(q[j as usize] - q[i]);
         }
     }
 

@@ -17,7 +17,7 @@ pub use repulsion::{
 pub use target::{ClassicAttraction, Damping, ExponentialAttraction, GammaAgent};
 
 use crate::error::{Error, Result};
-use crate::neighbors::Neighbours;
+use crate::neighbors::{Neighbours, VerletLists};
 use crate::obstacles::{Obstacle, ObstacleIndex};
 use crate::vector::Vector;
 use rayon::prelude::*;
@@ -381,18 +381,56 @@ impl<const D: usize> Controller<D> {
         goals: Option<&[Vector<D>]>,
         u: &mut [Vector<D>],
     ) {
-        // With one formation term, its pair parts are computed once per unordered pair (same bits).
+        if let Some(f) = self.shared_formation() {
+            f.upper_pair_parts(q, neighbours, &mut scratch.upper);
+        }
+        self.control_with_pair_parts(q, p, neighbours, scratch, goals, u);
+    }
+
+    /// The formation term whose pair parts a swarm shares (computed once per unordered pair, same
+    /// bits), when there is exactly one.
+    fn shared_formation(&self) -> Option<&formation::PreparedFormation> {
         let mut formations = self.prepared.iter().filter_map(|t| match t {
             Prepared::Formation(f) => Some(f),
             _ => None,
         });
-        let shared = match (formations.next(), formations.next()) {
-            (Some(f), None) => {
-                f.upper_pair_parts(q, neighbours, &mut scratch.upper);
-                Some(&scratch.upper[..])
-            }
+        match (formations.next(), formations.next()) {
+            (Some(f), None) => Some(f),
             _ => None,
-        };
+        }
+    }
+
+    /// Finds the neighbours within the interaction range with `search` and, when the pair parts are
+    /// shared, computes them in the same pass into `scratch`, for [`Self::control_with_pair_parts`].
+    pub(crate) fn search_neighbours(
+        &self,
+        search: &mut VerletLists<D>,
+        q: &[Vector<D>],
+        range: f64,
+        neighbours: &mut Neighbours,
+        scratch: &mut Scratch<D>,
+    ) {
+        match self.shared_formation() {
+            Some(f) => {
+                search.update_with(q, range, neighbours, &mut scratch.upper, |i, ids, room| {
+                    f.upper_pair_parts_of(q, i, ids, room)
+                })
+            }
+            None => search.update(q, range, neighbours),
+        }
+    }
+
+    /// As [`Self::control_toward`], with the shared pair parts already in `scratch` for `neighbours`.
+    pub(crate) fn control_with_pair_parts(
+        &self,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        neighbours: &Neighbours,
+        scratch: &Scratch<D>,
+        goals: Option<&[Vector<D>]>,
+        u: &mut [Vector<D>],
+    ) {
+        let shared = self.shared_formation().map(|_| &scratch.upper[..]);
         let one = |(i, ui): (usize, &mut Vector<D>)| {
             let mut agent = self.agent(q[i], p[i], q, p, Some(neighbours.of(i)));
             agent.index = i;
