@@ -1,4 +1,5 @@
-//! Fixed-radius neighbour search with a hashed cell list, rebuilt every step in O(N).
+//! Fixed-radius neighbour search: a hashed cell list built in O(N), and Verlet lists that keep its
+//! candidates from step to step.
 //!
 //! Space is cut into cubes of side r; agent i's neighbours are among the 3^D cells around its own.
 //! Cells are hashed into a table of about 2N buckets, so memory stays O(N) however widely the swarm is
@@ -62,7 +63,7 @@ impl Neighbours {
         out
     }
 
-    /// Storage size: the slots values per entry must have.
+    /// Number of storage slots: the length of an array with one value per slot.
     pub fn slots(&self) -> usize {
         self.ids.len()
     }
@@ -125,7 +126,7 @@ impl Neighbours {
     }
 }
 
-/// Reusable buffers of the cell list, so a step allocates nothing once warmed up.
+/// The cell list's sorting buffers, reused from one build to the next.
 #[derive(Clone, Debug, Default)]
 pub struct CellList {
     bucket_of: Vec<u32>,
