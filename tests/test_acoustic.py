@@ -24,7 +24,7 @@ def run(world: dict, q: np.ndarray, p: np.ndarray, steps: int, threads: int | No
     return sim.advance(steps, 1, threads), sim.metrics()
 
 
-def test_splitmix64_is_the_engines():
+def test_reference_splitmix64_has_the_published_outputs():
     # splitmix64 from state 0: its first two outputs (the state advanced by the golden gamma).
     assert reference.splitmix64(0) == 0xE220A8397B1DCDAF
     assert reference.splitmix64(0x9E3779B97F4A7C15) == 0x6E789E6AA1B965F4

@@ -28,10 +28,13 @@ def drift(world: dict, q: np.ndarray, steps: int, every: int = 1) -> dict:
 
 def test_a_passive_vehicle_drifts_with_a_uniform_current():
     q0 = np.array([[0.0, 0.0], [10.0, -5.0], [3.0, 7.0]])
-    frames = drift(passive({"type": "uniform", "velocity": [0.3, -0.2]}, q0), q0, 500, 50)
+    sim = _core.Simulation(json.dumps(passive({"type": "uniform", "velocity": [0.3, -0.2]}, q0)), q0, np.zeros_like(q0))
+    frames = sim.advance(500, 50)
     expected = q0 + frames["t"][:, None, None] * np.array([0.3, -0.2])
     np.testing.assert_allclose(frames["q"], expected, rtol=RTOL, atol=1e-12)
     assert np.all(frames["p"] == 0.0)  # p is the velocity through the water: the current does not change it
+    # The path length is over ground: the drift counts, though the vehicle never moves through the water.
+    np.testing.assert_allclose(sim.metrics()["path_length"], 500 * 0.02 * np.hypot(0.3, -0.2), rtol=1e-12)
 
 
 def test_a_passive_vehicle_drifts_with_a_shear_current():
@@ -195,6 +198,8 @@ def test_still_water_changes_nothing():
     ({"type": "vortex", "centre": [0.0, 0.0], "circulation": 1.0, "core_radius": -2.0}, "current.core_radius"),
     ({"type": "shear", "velocity": [0.1, 0.0], "gradient": [0.0, 0.0], "axis": 2}, "current.axis"),
     ({"type": "gridded", "file": "no-such-file.nc"}, "current.file"),
+    ({"type": "whirl"}, "current.type"),
+    ({"type": "uniform", "velocity": [0.1, 0.2], "bogus": 1}, "current.bogus"),
 ])
 def test_bad_currents_are_refused_naming_the_key(current, key):
     data = shoal.Scenario.load("paper").to_dict()
@@ -202,6 +207,8 @@ def test_bad_currents_are_refused_naming_the_key(current, key):
     with pytest.raises(ScenarioError) as error:
         shoal.Scenario.from_dict(data)
     assert error.value.key == key
+    if current.get("type") == "whirl":
+        assert error.value.reason == "unknown current type; known: gridded, shear, uniform, vortex"
 
 
 def test_a_scenario_reads_its_netcdf_file_relative_to_itself(tmp_path):

@@ -82,6 +82,9 @@ def test_streamed_run_records_only_the_chosen_fields_and_plots_a_sample(tmp_path
     assert run.positions.shape == (6, 100, 2) and run.velocities is None
     assert len(run.agents) == 100 and run.agents[0] == 0 and run.agents[-1] == 1499
     assert (tmp_path / "run" / "tracks.png").stat().st_size > 0
+    # A positions-only folder still replays.
+    assert main(["view", str(tmp_path / "run"), "--out", str(tmp_path / "replay.html")]) == 0
+    assert (tmp_path / "replay.html").stat().st_size > 0
 
 
 def test_cli_runs_the_swarm_family(tmp_path, capsys):
@@ -108,7 +111,7 @@ def test_bench_prints_one_json_line_per_size(tmp_path, capsys):
         assert r["steps"] >= 10 and r["agent_steps_per_s"] > 0 and r["peak_rss_mb"] > 0
         assert r["neighbours_per_agent"] > 0.5
         assert r["speedup_vs_dense"] > 0 and r["speedup_vs_kdtree"] > 0
-    assert rows[1]["neighbours_per_agent"] > 5.0  # the bench lattice is dense: ~10 neighbours inside
+    assert rows[1]["neighbours_per_agent"] > 5.0  # the bench lattice is dense: ~8 neighbours inside
     assert lines[-1]["controller_latency_us"] > 0
     assert (tmp_path / "b.png").exists() and (tmp_path / "b.svg").exists()
 

@@ -144,12 +144,14 @@ repetitions = 8
     rows = [execute_run(r.task()) for r in sweep.runs()]
     failed = [row for row in rows if row["status"] == "failed"]
     assert 0 < len(failed) < len(rows)
+    # Which starts are inside, from the documented draw (default_rng(seed), standard normal per
+    # coordinate) and the obstacle's geometry, not from the code that refuses them.
+    paper = Scenario.load("paper")
+    starts = paper.agents.initial_positions(2)
+    radius = paper.obstacles[0].radius
     for row, spec in zip(rows, sweep.runs()):
-        inside = False
-        try:
-            spec.scenario()
-        except ScenarioError:
-            inside = True
+        noise = np.random.default_rng(spec.seed).standard_normal(starts.shape)[0]
+        inside = np.linalg.norm(starts[0] + 1.0 * noise - np.array([4.7, 10.0])) < radius
         assert (row["status"] == "failed") == inside
     assert all("starts inside obstacle 0" in row["error"] and row["min_clearance_m"] is None for row in failed)
 

@@ -1,10 +1,11 @@
 """`shoal bench`: engine speed from 10 to 10^6 agents, side by side with two NumPy baselines.
 
-For each N it runs the `swarm` family (the paper's full control law, ~10 neighbours per agent, 200
+For each N it runs the `swarm` family (the paper's full control law, ~8 neighbours per agent, 200
 obstacles by default) in a child process, so that each N's peak memory is its own, and prints
 agent-steps per second, time per step, neighbours per agent, peak RSS and (in `--json`) how many
 steps searched the neighbour candidates anew (`neighbour_rebuilds`). Each timed run starts from
-the initial state and lasts 2 s of simulated time (the best of several runs is kept), so the engine and
+the initial state and lasts 100 steps, 2 s of simulated time (10 steps at 10^6 agents; the best of
+several runs is kept), so the engine and
 the baselines are timed on the same swarm; the engine's time includes its per-step metrics. In the same run it times
 two NumPy implementations of the same law as a researcher would write them: dense O(N²) pairs
 (:func:`shoal.reference.control`) up to N = 10^4, and SciPy cKDTree pairs; and the latency of
@@ -31,7 +32,7 @@ from shoal import reference
 HELP = "measure the engine from 10 to 10^6 agents against NumPy baselines"
 SIZES = [10, 100, 1_000, 10_000, 100_000, 1_000_000]
 DENSE_MAX = 10_000
-#: Interaction range (m) of the benchmark's formation term: 1.8·d, for ~10 neighbours per agent (the
+#: Interaction range (m) of the benchmark's formation term: 1.8·d, for ~8 neighbours per agent (the
 #: paper's r = 1.2·d leaves at most 6 in a relaxed lattice).
 BENCH_RANGE = 12.6
 
@@ -46,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def engine_steps(n: int) -> int:
-    """Steps of one timed run from the initial state: 2 s of simulated time (10 steps from 10^6 agents),
+    """Steps of one timed run from the initial state: 100 (2 s of simulated time), 10 from 10^6 agents;
     short enough that the swarm is still the one the baselines are timed on."""
     return 100 if n < 1_000_000 else 10
 
@@ -229,7 +230,7 @@ def plot(rows: list[dict[str, Any]], path: Path) -> list[Path]:
             ax.loglog(*zip(*points), "s--", label=label)
     ax.set_xlabel("agents N")
     ax.set_ylabel("cost per agent-step (ns)")
-    ax.set_title("Paper's control law, ~10 neighbours per agent")
+    ax.set_title("Paper's control law, ~8 neighbours per agent")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     return save_figure(fig, path)

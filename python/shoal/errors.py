@@ -29,22 +29,22 @@ class ScenarioError(ValueError):
             # a term or obstacle whose ``type`` is unknown or missing: name the ``type`` key, not the whole entry
             key = f"{key}.{first['ctx']['discriminator'].strip(chr(39))}"
             value = first["ctx"].get("tag")
-            what, types = {"obstacles": ("obstacle", _obstacle_types()), "vehicle": ("vehicle", _vehicle_types())}.get(
-                first["loc"][0], ("term", _term_types()))
+            what, types = _unions().get(first["loc"][0], ("term", _term_types()))
             known = ", ".join(sorted(types))
             reason = f"unknown {what} type; known: {known}" if value is not None else f"missing; one of: {known}"
         return cls(source, key or None, value, reason)
 
 
 def _dotted(loc: tuple[Any, ...]) -> str:
+    unions = _unions()
     out = ""
     for k, part in enumerate(loc):
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in _term_types() | _obstacle_types() and k > 0 and isinstance(loc[k - 1], int):
+        elif k > 0 and isinstance(loc[k - 1], int) and part in _term_types() | unions["obstacles"][1]:
             continue  # pydantic names the union member it tried; the file has no such key
-        elif part in _vehicle_types() and loc[:k] == ("vehicle",):
-            continue  # pydantic names the union member it tried; the file has no such key
+        elif k == 1 and loc[0] in ("vehicle", "current") and part in unions[loc[0]][1]:
+            continue  # likewise for the single vehicle and current tables
         else:
             out += f".{part}" if out else str(part)
     return out
@@ -56,13 +56,11 @@ def _term_types() -> set[str]:
     return TERM_TYPES
 
 
-def _obstacle_types() -> set[str]:
+def _unions() -> dict[str, tuple[str, set[str]]]:
+    """The tagged unions outside the control law: top-level key -> (what the entry is, its types)."""
+    from shoal.currents import CURRENT_TYPES
     from shoal.obstacles import OBSTACLE_TYPES
-
-    return OBSTACLE_TYPES
-
-
-def _vehicle_types() -> set[str]:
     from shoal.vehicles import VEHICLE_TYPES
 
-    return VEHICLE_TYPES
+    return {"obstacles": ("obstacle", OBSTACLE_TYPES), "vehicle": ("vehicle", VEHICLE_TYPES),
+            "current": ("current", CURRENT_TYPES)}

@@ -111,7 +111,7 @@ def stream_run(
 ) -> Run:
     """Runs ``scenario`` and writes its run folder at ``destination``, streaming the trajectory to
     Parquet in row groups as the simulation advances, so memory is bounded by one chunk of frames
-    (about CHUNK_BYTES), not by the run's length.
+    (about CHUNK_BYTES) and the trajectory read back for the figures, not by the run's length.
 
     Returns the run with every metric and the trajectory of at most ``max_plotted_agents`` AUVs
     (evenly spaced ids, ``run.agents``), read back for the figures.
@@ -166,11 +166,17 @@ def read_trajectory(folder: Path, scenario: Scenario, max_agents: int | None = N
     from shoal.run import Run
 
     n, d = scenario.n_agents, scenario.dim
-    table = pq.read_table(folder / "trajectory.parquet")
+    path = folder / "trajectory.parquet"
     ids = np.arange(n)
     if max_agents is not None and n > max_agents:
         ids = np.linspace(0, n - 1, max_agents).round().astype(np.int64)
-        table = table.filter(pc.is_in(table["agent"], value_set=pa.array(ids, type=pa.int32())))
+        # Batch by batch, so only the chosen AUVs' rows are ever held in memory.
+        keep = pa.array(ids, type=pa.int32())
+        parquet = pq.ParquetFile(path)
+        batches = [b.filter(pc.is_in(b["agent"], value_set=keep)) for b in parquet.iter_batches()]
+        table = pa.Table.from_batches(batches, schema=parquet.schema_arrow)
+    else:
+        table = pq.read_table(path)
     m = len(ids)
     f = table.num_rows // m
     names = set(table.column_names)

@@ -105,6 +105,3 @@ class Surface(_Obstacle):
 Obstacle = Annotated[Union[Disc, Pillar, Box, Polygon, Wall, Seabed, Surface], Field(discriminator="type")]
 
 OBSTACLE_TYPES = {cls.model_fields["type"].default for cls in (Disc, Pillar, Box, Polygon, Wall, Seabed, Surface)}
-#: Shapes by dimension.
-SHAPES_2D = ("disc", "box", "polygon", "wall")
-SHAPES_3D = ("disc", "pillar", "box", "seabed", "surface")

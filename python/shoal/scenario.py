@@ -151,7 +151,7 @@ class Scenario(_Model):
     agents: Agents
     vehicle: Vehicle = Field(default_factory=DoubleIntegrator, description="see shoal.vehicles; default: the paper's")
     controller: ControllerSpec
-    current: Current | None = Field(None, description="see shoal.currents: uniform, shear or vortex; none: still water")
+    current: Current | None = Field(None, description="see shoal.currents: uniform, shear, vortex or gridded; none: still water")
     acoustic: Acoustic | None = Field(None, description="see shoal.acoustic: range, latency, loss, noise; none: perfect links")
     provenance: dict[str, Provenance] = Field(
         default_factory=dict,

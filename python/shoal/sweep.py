@@ -78,8 +78,6 @@ HELP = "run a parameter sweep or Monte-Carlo study, on a local or an existing Da
 
 BUILTIN_DIR = Path(__file__).parent / "sweeps"
 METHOD_KEY = "method"
-RUN_FAILED = 1
-BAD_INPUT = 2
 
 #: Columns that depend on where and how fast a run was computed, not on what was computed.
 PROVENANCE_COLUMNS = ("wall_time_s", "worker")
@@ -158,10 +156,6 @@ class RunSpec:
     values: tuple[Any, ...]  # one per axis
     sweep: Sweep = field(repr=False, compare=False)
 
-    @property
-    def parameters(self) -> dict[str, Any]:
-        return {axis.column: value for axis, value in zip(self.sweep.axes, self.values)}
-
     def task(self) -> dict[str, Any]:
         """What a worker needs to compute this run (plain data, no Shoal objects)."""
         method = next((v for a, v in zip(self.sweep.axes, self.values) if a.is_method), None)
@@ -179,9 +173,8 @@ class RunSpec:
 class Sweep:
     """A validated sweep: ``Sweep.load("file.toml")`` or a built-in name; see the module's description."""
 
-    def __init__(self, spec: SweepFile, source: str, base: Scenario, axes: list[Axis], text: str | None):
+    def __init__(self, spec: SweepFile, source: str, base: Scenario, axes: list[Axis]):
         self.spec, self.source, self.base, self.axes = spec, source, base, axes
-        self.text = text
         self.base_toml = base.to_toml()
         self.base_data = base.model_dump(by_alias=True)
         self._runs: list[RunSpec] | None = None
@@ -201,11 +194,11 @@ class Sweep:
         """A built-in sweep by name, or a sweep file by path. Raises ScenarioError on bad input."""
         from shoal.scenario import read_toml
 
-        path, text, data = read_toml(source, BUILTIN_DIR, "sweep")
-        return cls.from_dict(data, source=str(path), root=path.parent, text=text)
+        path, _, data = read_toml(source, BUILTIN_DIR, "sweep")
+        return cls.from_dict(data, source=str(path), root=path.parent)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], source: str = "<sweep>", root: str | Path = ".", text: str | None = None) -> Sweep:
+    def from_dict(cls, data: dict[str, Any], source: str = "<sweep>", root: str | Path = ".") -> Sweep:
         """Checks everything that can be checked before running (see :func:`_resolve`)."""
         try:
             spec = SweepFile.model_validate(data)
@@ -217,7 +210,7 @@ class Sweep:
         base = _apply_set(spec, source, base)
         axes = [_resolve(spec, source, base, i, p) for i, p in enumerate(spec.parameters)]
         _check_axes(source, axes, spec.parameters)
-        sweep = cls(spec, source, base, axes, text)
+        sweep = cls(spec, source, base, axes)
         _check_values(sweep)
         return sweep
 
@@ -1054,6 +1047,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
     if outcome.unfinished:
         console.print(f"[red]{len(outcome.unfinished)} runs did not finish[/red] (e.g. {outcome.unfinished[0][1]}); "
                       "run the same command again to run them", soft_wrap=True, highlight=False)
+    from shoal.cli import RUN_FAILED
+
     return RUN_FAILED if len(failed) or outcome.unfinished else 0
 
 

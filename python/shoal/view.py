@@ -31,8 +31,8 @@ The data format embedded in the page (``<script type="application/json" id="shoa
   the height z). Optionally ``"track"``: F anchors, one per kept frame, for an obstacle that moves (the
   page draws it where the track puts it);
 - ``clearance`` (only when some obstacle is not a disc): little-endian float32 (F, N), base64, each kept
-  AUV's signed distance to the nearest obstacle surface (m) at each kept frame, and ``nearest``, the index
-  of that obstacle, likewise; the page shows these instead of measuring to circles;
+  AUV's signed distance to the nearest obstacle surface (m) at each kept frame (``b64``), and the index of
+  that obstacle, likewise (``nearest_b64``); the page shows these instead of measuring to circles;
 - ``target``: ``{"position": [..D], "safe_radius": R}``; ``formation_range_m``: r, or ``null``;
 - ``series``: ``t``, ``min_clearance``, ``min_separation`` (bucket minima of the per-frame series, so
   dips survive decimation; ``null`` where a value does not exist);
@@ -120,7 +120,8 @@ def open_run(source: str | os.PathLike):
         return meta.num_rows
 
     trajectory = folder / "trajectory.parquet"
-    rows = parquet(trajectory, ["step", "t", "agent"] + [f"{p}{AXES[k]}" for p in ("", "v", "u") for k in range(d)])
+    # Positions are all a replay needs: a run streamed with `--fields positions` has no v or u columns.
+    rows = parquet(trajectory, ["step", "t", "agent"] + [AXES[k] for k in range(d)])
     if rows == 0:
         raise ScenarioError(str(trajectory), None, "0 rows", "has no recorded frame")
     if rows % n:

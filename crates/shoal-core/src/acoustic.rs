@@ -9,7 +9,7 @@
 
 use crate::control::PARALLEL_MIN_AGENTS;
 use crate::error::{Error, Result};
-use crate::neighbors::{CellList, Neighbours};
+use crate::neighbors::{Neighbours, VerletLists};
 use crate::vector::Vector;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -125,7 +125,7 @@ pub struct Acoustic<const D: usize> {
     latency_steps: u64,
     /// The timeout in steps (0 without one): j is forgotten once `step − sent − latency` exceeds it.
     timeout_steps: f64,
-    cells: CellList,
+    links: VerletLists<D>,
     heard: Neighbours,
     /// Messages in flight, oldest first: per sending step, per receiver, in increasing j.
     in_flight: VecDeque<Vec<Vec<Known<D>>>>,
@@ -146,7 +146,7 @@ impl<const D: usize> Acoustic<D> {
             spec: spec.clone(),
             latency_steps: (spec.latency / dt).round() as u64,
             timeout_steps: spec.timeout.map_or(0.0, |t| t / dt),
-            cells: CellList::default(),
+            links: VerletLists::default(),
             heard: Neighbours::default(),
             in_flight: VecDeque::new(),
             known: vec![Vec::new(); n],
@@ -161,7 +161,7 @@ impl<const D: usize> Acoustic<D> {
     /// nothing at this step) are forgotten.
     pub fn update(&mut self, step: u64, q: &[Vector<D>], p: &[Vector<D>]) {
         let n = q.len();
-        self.cells.build(q, self.spec.range, &mut self.heard);
+        self.links.update(q, self.spec.range, &mut self.heard);
         let seed = self.spec.seed as u64;
         let (loss, noise) = (self.spec.loss, self.spec.position_noise);
         let heard = &self.heard;
@@ -201,12 +201,9 @@ impl<const D: usize> Acoustic<D> {
         let mut messages = Vec::with_capacity(n);
         for (i, (got, lost)) in batch.into_iter().enumerate() {
             self.lost[i] += lost;
+            // Links are symmetric: i reaches exactly the AUVs it hears.
+            self.sent[i] += heard.of(i).len() as u64;
             messages.push(got);
-        }
-        for i in 0..n {
-            for &j in heard.of(i) {
-                self.sent[j as usize] += 1;
-            }
         }
         self.in_flight.push_back(messages);
         if self.in_flight.len() as u64 > self.latency_steps {

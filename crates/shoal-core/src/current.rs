@@ -18,7 +18,7 @@
 //!
 //! Only a gridded current depends on time; c(q, t) is evaluated at t_k = k·dt.
 
-use crate::error::{positive, Error, Result};
+use crate::error::{finite, positive, Error, Result};
 use crate::spec::point;
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -166,35 +166,19 @@ impl<const D: usize> Current<D> {
                         format!("must be an axis index 0..{} (dim = {D})", D - 1),
                     ));
                 }
-                if !c.origin.is_finite() {
-                    return Err(Error::invalid(
-                        "current.origin",
-                        c.origin,
-                        "must be finite (m)",
-                    ));
-                }
                 Current::Shear {
                     velocity: point::<D>(&c.velocity, "current.velocity")?,
                     gradient: point::<D>(&c.gradient, "current.gradient")?,
                     axis: c.axis,
-                    origin: c.origin,
+                    origin: finite("current.origin", c.origin, "m")?,
                 }
             }
-            CurrentSpec::Vortex(c) => {
-                if !c.circulation.is_finite() {
-                    return Err(Error::invalid(
-                        "current.circulation",
-                        c.circulation,
-                        "must be finite (m²/s)",
-                    ));
-                }
-                Current::Vortex {
-                    centre: point::<D>(&c.centre, "current.centre")?,
-                    circulation: c.circulation,
-                    core_radius: positive("current.core_radius", c.core_radius, "m")?,
-                    profile: c.profile,
-                }
-            }
+            CurrentSpec::Vortex(c) => Current::Vortex {
+                centre: point::<D>(&c.centre, "current.centre")?,
+                circulation: finite("current.circulation", c.circulation, "m²/s")?,
+                core_radius: positive("current.core_radius", c.core_radius, "m")?,
+                profile: c.profile,
+            },
             CurrentSpec::Gridded(c) => {
                 if c.axes.len() != D {
                     return Err(Error::invalid(

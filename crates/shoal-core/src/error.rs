@@ -49,3 +49,18 @@ pub(crate) fn positive(key: &str, value: f64, unit: &str) -> Result<f64> {
         ))
     }
 }
+
+/// `value` if it is finite, else an error at `key` that names the unit (empty for none).
+pub(crate) fn finite(key: &str, value: f64, unit: &str) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else if unit.is_empty() {
+        Err(Error::invalid(key, value, "must be finite"))
+    } else {
+        Err(Error::invalid(
+            key,
+            value,
+            format!("must be finite ({unit})"),
+        ))
+    }
+}

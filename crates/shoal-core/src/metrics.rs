@@ -25,7 +25,7 @@ pub struct AgentRecord {
     pub min_clearance_obstacle: i64,
     /// First time within the safe area (s), NaN if never.
     pub arrival_time: f64,
-    /// Distance travelled (m).
+    /// Distance travelled over ground (m), through the water plus the current's drift.
     pub path_length: f64,
     /// Control effort `Σ_k ‖u_k‖² dt` (m²/s³).
     pub control_effort: f64,
@@ -43,6 +43,15 @@ impl Default for AgentRecord {
         }
     }
 }
+
+/// The step a state was reached by: dt (s), velocities p (m/s), the current's drift (m/s) if any, and
+/// the controls u (m/s²) applied, each one per agent.
+pub type Step<'a, const D: usize> = (
+    f64,
+    &'a [Vector<D>],
+    Option<&'a [Vector<D>]>,
+    &'a [Vector<D>],
+);
 
 /// Per-agent and swarm-wide measures of a run so far.
 #[derive(Clone, Debug, Default)]
@@ -92,8 +101,9 @@ impl Metrics {
     }
 
     /// Measures the state at time t: clearances, arrivals and separations, and, with `step` = (dt (s),
-    /// the velocities p reached, the control u applied), the step that led to it: path length and
-    /// control effort. In parallel for large swarms; each agent's record depends only on its own data,
+    /// the velocities p reached through the water, the current's drift c (m/s, None in still water), the
+    /// control u applied), the step that led to it: path length (over ground, ‖p + c‖ dt) and control
+    /// effort. In parallel for large swarms; each agent's record depends only on its own data,
     /// and ties in the separation go to the lowest pair, so the result does not depend on the thread
     /// count.
     pub fn observe_state<const D: usize>(
@@ -102,7 +112,7 @@ impl Metrics {
         t: f64,
         q: &[Vector<D>],
         neighbours: &Neighbours,
-        step: Option<(f64, &[Vector<D>], &[Vector<D>])>,
+        step: Option<Step<'_, D>>,
     ) {
         let controller = &world.controller;
         let obstacles = controller.obstacles();
@@ -110,8 +120,9 @@ impl Metrics {
         let safe2 = world.safe_radius * world.safe_radius;
         let one = |(i, record): (usize, &mut AgentRecord)| {
             let qi = q[i];
-            if let Some((dt, p, u)) = step {
-                record.path_length += dt * p[i].norm();
+            if let Some((dt, p, drift, u)) = step {
+                let ground = drift.map_or(p[i], |c| p[i] + c[i]);
+                record.path_length += dt * ground.norm();
                 record.control_effort += dt * u[i].norm_squared();
             }
             for &k in controller.nearby_obstacles(qi) {

@@ -395,13 +395,10 @@ impl<const D: usize> VerletLists<D> {
 mod tests {
     use super::*;
 
-    /// splitmix64 in [0, 1): a seeded sequence without a dependency.
+    /// A seeded sequence in [0, 1): the acoustic links' counter-based draw, counting up.
     fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        *state += 1;
+        crate::acoustic::uniform(7, *state, 0, 0, 0)
     }
 
     fn assert_lists_equal<const D: usize>(got: &Neighbours, q: &[Vector<D>], r: f64) {

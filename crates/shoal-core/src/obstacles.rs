@@ -9,7 +9,7 @@
 //!
 //! z is up (3-D): the sea surface is the plane z = 0 and a depth of h m is z = −h.
 
-use crate::error::{positive, Error, Result};
+use crate::error::{finite, positive, Error, Result};
 use crate::grid::{cell_of, hash};
 use crate::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -41,19 +41,6 @@ pub enum ObstacleSpec {
     Seabed(SeabedSpec),
     /// The sea surface or a minimum depth (3-D): water below z = −depth.
     Surface(SurfaceSpec),
-}
-
-/// How a bounded obstacle moves: at most one of a constant `velocity` and `waypoints`; neither: it stays.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct MotionSpec {
-    /// Constant velocity (m/s), D components: the anchor is at `anchor + velocity·t`.
-    #[serde(default)]
-    pub velocity: Option<Vec<f64>>,
-    /// Rows `[t, x, y(, z)]` (s, m), times strictly increasing: the anchor's position, linear between
-    /// rows and held before the first and after the last.
-    #[serde(default)]
-    pub waypoints: Option<Vec<Vec<f64>>>,
 }
 
 /// Disc or sphere: `radius` R > 0 m around `centre` (its anchor). R_ref = R.
@@ -876,12 +863,8 @@ fn compile_one<const D: usize>(spec: &ObstacleSpec, key: &str) -> Result<Obstacl
             let z_min = s.z_min.unwrap_or(f64::NEG_INFINITY);
             let z_max = s.z_max.unwrap_or(f64::INFINITY);
             for (name, z) in [("z_min", s.z_min), ("z_max", s.z_max)] {
-                if z.is_some_and(|z| !z.is_finite()) {
-                    return Err(Error::invalid(
-                        format!("{key}.{name}"),
-                        z.unwrap(),
-                        "must be finite",
-                    ));
+                if let Some(z) = z {
+                    finite(&format!("{key}.{name}"), z, "m")?;
                 }
             }
             if z_min >= z_max {

@@ -209,27 +209,35 @@ impl<const D: usize> Simulation<D> {
             );
         }
         // Before the new controls replace the ones the step applied.
-        let step = stepped.then_some((self.world.dt, &self.p[..], &self.u[..]));
+        let drift = (!self.drift.is_empty()).then_some(&self.drift[..]);
+        let step = stepped.then_some((self.world.dt, &self.p[..], drift, &self.u[..]));
         self.metrics
             .observe_state(&self.world, self.time(), &self.q, &self.neighbours, step);
         if let Some(acoustic) = &mut self.acoustic {
             acoustic.update(self.step, &self.q, &self.p);
             let (c, q, p, known) = (&self.world.controller, &self.q, &self.p, &acoustic.known);
             let goals = self.escape.as_ref().map(Escape::goals);
-            let one = |(i, ui): (usize, &mut Vector<D>)| {
-                let nq: Vec<Vector<D>> = known[i].iter().map(|k| k.q).collect();
-                let np: Vec<Vector<D>> = known[i].iter().map(|k| k.p).collect();
+            // The states received, copied into buffers each thread reuses.
+            type Buffers<const D: usize> = (Vec<Vector<D>>, Vec<Vector<D>>);
+            let one = |(nq, np): &mut Buffers<D>, (i, ui): (usize, &mut Vector<D>)| {
+                nq.clear();
+                np.clear();
+                nq.extend(known[i].iter().map(|k| k.q));
+                np.extend(known[i].iter().map(|k| k.p));
                 let goal = goals.map_or(c.target(), |g| g[i]);
-                *ui = c.control_one_toward(q[i], p[i], goal, &nq, &np);
+                *ui = c.control_one_toward(q[i], p[i], goal, nq, np);
             };
             if q.len() >= PARALLEL_MIN_AGENTS {
                 self.u
                     .par_iter_mut()
                     .enumerate()
                     .with_min_len(64)
-                    .for_each(one);
+                    .for_each_init(Buffers::default, one);
             } else {
-                self.u.iter_mut().enumerate().for_each(one);
+                let mut buffers = Buffers::default();
+                for item in self.u.iter_mut().enumerate() {
+                    one(&mut buffers, item);
+                }
             }
         } else {
             self.world.controller.control_with_pair_parts(

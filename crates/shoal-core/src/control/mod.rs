@@ -367,24 +367,10 @@ impl<const D: usize> Controller<D> {
         scratch: &mut Scratch<D>,
         u: &mut [Vector<D>],
     ) {
-        self.control_toward(q, p, neighbours, scratch, None, u);
-    }
-
-    /// As [`Controller::control`], with each agent's own goal `goals[i]` (m) in place of the target for
-    /// the terms that pull toward it (an escape's sub-goal); `None`: the target for every agent.
-    pub fn control_toward(
-        &self,
-        q: &[Vector<D>],
-        p: &[Vector<D>],
-        neighbours: &Neighbours,
-        scratch: &mut Scratch<D>,
-        goals: Option<&[Vector<D>]>,
-        u: &mut [Vector<D>],
-    ) {
         if let Some(f) = self.shared_formation() {
             f.upper_pair_parts(q, neighbours, &mut scratch.upper);
         }
-        self.control_with_pair_parts(q, p, neighbours, scratch, goals, u);
+        self.control_with_pair_parts(q, p, neighbours, scratch, None, u);
     }
 
     /// The formation term whose pair parts a swarm shares (computed once per unordered pair, same
@@ -420,7 +406,9 @@ impl<const D: usize> Controller<D> {
         }
     }
 
-    /// As [`Self::control_toward`], with the shared pair parts already in `scratch` for `neighbours`.
+    /// As [`Self::control`], with the shared pair parts already in `scratch` for `neighbours`, and each
+    /// agent's own goal `goals[i]` (m) in place of the target for the terms that pull toward it (an
+    /// escape's sub-goal); `None`: the target for every agent.
     pub(crate) fn control_with_pair_parts(
         &self,
         q: &[Vector<D>],
