@@ -37,13 +37,11 @@ use crate::error::{positive, Error, Result, Table};
 use crate::lp::{self, HalfSpace, Outcome};
 use crate::obstacles::{Geometry, Obstacle};
 use crate::vector::Vector;
-use circling::Circling;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use stopping::Stopping;
 
 mod capability;
-mod circling;
 mod stopping;
 
 pub use capability::{Achievable, Capability, Heading};
@@ -242,9 +240,6 @@ pub struct Filter {
     /// How far (m) beyond the required separation the closest approach of two AUVs' stopping paths
     /// must come before their barrier acts: the spec's, at least what they can close in one step.
     activation: f64,
-    /// For a vehicle that cannot rest: the turning backup its pair barriers are written on instead of
-    /// braking to a stop (see [`circling`]).
-    circling: Option<Circling>,
 }
 
 impl Filter {
@@ -285,16 +280,6 @@ impl Filter {
             v_sight,
             dt,
             activation: f.activation.max(4.0 * dt * v_limit),
-            circling: vehicle
-                .heading
-                .filter(|h| h.radius > 0.0 && h.loiter > 0.0)
-                .map(|h| Circling {
-                    radius: h.radius,
-                    speed: h.loiter,
-                    braking: f.braking,
-                    lag: vehicle.lag,
-                    climb: h.climb,
-                }),
         }))
     }
 
@@ -359,7 +344,6 @@ impl Filter {
         own: f64,
         acts_within: f64,
         braking: Vector<D>,
-        turning: Option<(Vector<D>, f64)>,
     ) -> Option<HalfSpace<D>> {
         let apart = q - j.q;
         let required = self.separation + own + j.uncertainty;
@@ -383,15 +367,6 @@ impl Filter {
         let theirs = self.stopping(j.p);
         let (tau, closest) = stopping::closest_approach(apart, &mine, &theirs);
         let d = closest.norm();
-        // A vehicle that cannot rest has a second backup, its turn (see [`circling`]), and it is the one
-        // to keep: at rest it drifts. Its barrier is written on the turn wherever the turn keeps the pair
-        // apart (or keeps them farther than braking would), on braking only where neither does.
-        if let (Some(c), Some((backup, heading))) = (&self.circling, turning) {
-            let h = c.gap(q, p, Some(heading), j.q, j.p) - required;
-            if h >= 0.0 || h > d - required {
-                return self.circling_neighbour(c, q, p, heading, j, h, acts_within, backup);
-            }
-        }
         let n = if d > 0.0 {
             closest * (1.0 / d)
         } else {
@@ -401,38 +376,6 @@ impl Filter {
         let braking_rate = n.dot(mine.velocity(tau) - theirs.velocity(tau));
         let slack = 0.5 * (self.gain * (d - required) + braking_rate);
         self.half_space(mine.sensitivity(tau, n), n, braking, slack)
-    }
-
-    /// The pair barrier of a vehicle that cannot rest, on both vehicles' turning backups (see
-    /// [`circling`]): h (m) = the closest the two circlings come (a lower bound) less the required
-    /// separation, i's share
-    /// `∂h/∂p_i·(u_i − b_i) ≥ −½γh` from its backup acceleration `backup` (under both backups h does
-    /// not fall); the derivatives by central differences. None while h exceeds `acts_within`.
-    #[allow(clippy::too_many_arguments)]
-    fn circling_neighbour<const D: usize>(
-        &self,
-        c: &Circling,
-        q: Vector<D>,
-        p: Vector<D>,
-        heading: f64,
-        j: &Seen<D>,
-        h: f64,
-        acts_within: f64,
-        backup: Vector<D>,
-    ) -> Option<HalfSpace<D>> {
-        let gap = |q: Vector<D>, p: Vector<D>| c.gap(q, p, Some(heading), j.q, j.p);
-        if h > acts_within {
-            return None;
-        }
-        let (mut dh_dp, mut dh_dq) = (Vector::ZERO, Vector::ZERO);
-        let (step_p, step_q) = (1e-6 * (1.0 + p.norm()), 1e-6 * (1.0 + c.radius));
-        for k in 0..D {
-            let mut e = Vector::ZERO;
-            e.0[k] = 1.0;
-            dh_dp.0[k] = (gap(q, p + e * step_p) - gap(q, p - e * step_p)) / (2.0 * step_p);
-            dh_dq.0[k] = (gap(q + e * step_q, p) - gap(q - e * step_q, p)) / (2.0 * step_q);
-        }
-        self.half_space(dh_dp, dh_dq, backup, 0.5 * self.gain * h)
     }
 
     /// The obstacle barrier's half-space for an AUV at `q`, `p` (m, m/s), keeping `own` (m) more than
@@ -600,23 +543,10 @@ impl Filter {
             * (speed / self.braking + self.vehicle.lag + 0.5 * self.dt)
             / self.gain;
         let acts_within = idle_beyond.min(self.activation);
-        // A vehicle that cannot rest may keep its pairs apart on its turning backup instead.
-        let circling = self.circling.as_ref().map(|c| {
-            let backup = achievable.nearest(c.acceleration(ground, me.heading, self.dt));
-            (backup, me.heading)
-        });
         for j in neighbours {
-            constraints.extend(self.neighbour(q, ground, &j, own, acts_within, braking, circling));
+            constraints.extend(self.neighbour(q, ground, &j, own, acts_within, braking));
             if both {
-                constraints.extend(self.neighbour(
-                    q,
-                    turning,
-                    &j,
-                    own,
-                    acts_within,
-                    braking,
-                    circling,
-                ));
+                constraints.extend(self.neighbour(q, turning, &j, own, acts_within, braking));
             }
         }
         // Without a vehicle limit, no more than the law asked or twice the braking: the barriers are
