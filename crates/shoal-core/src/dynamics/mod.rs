@@ -218,6 +218,7 @@ impl Vehicle {
                     radius: 0.0,
                     steerage: 0.0,
                     loiter: 0.0,
+                    astern: 0.0,
                     climb: a_max,
                     climb_rate: depth_rate_max,
                 }),
@@ -240,6 +241,7 @@ impl Vehicle {
                         } else {
                             v.u_fin
                         },
+                        astern: v.u_astern,
                         climb: v.a_ref,
                         climb_rate: v.w_max,
                     }),
