@@ -218,7 +218,6 @@ impl Vehicle {
                     radius: 0.0,
                     steerage: 0.0,
                     loiter: 0.0,
-                    astern: 0.0,
                     climb: a_max,
                     climb_rate: depth_rate_max,
                 }),
@@ -241,7 +240,6 @@ impl Vehicle {
                         } else {
                             v.u_fin
                         },
-                        astern: v.u_astern,
                         climb: v.a_ref,
                         climb_rate: v.w_max,
                     }),

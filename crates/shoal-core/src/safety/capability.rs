@@ -39,9 +39,6 @@ pub struct Heading {
     /// The slowest speed (m/s) at which it keeps steerage way (in 3-D, and its depth): one that cannot
     /// rest (its fins turn it only as it moves) loiters at it once arrived; 0 for one that can rest.
     pub loiter: f64,
-    /// How fast (m/s), ≥ 0, it may back (its propeller astern); 0 for one that never swims backwards.
-    /// Astern it does not steer.
-    pub astern: f64,
     /// Largest vertical acceleration (m/s²) and vertical speed (m/s) in 3-D.
     pub climb: f64,
     pub climb_rate: f64,
@@ -79,7 +76,7 @@ pub struct Achievable<const D: usize> {
 impl Capability {
     /// The accelerations (m/s²) available at velocity `p` through the water (m/s) with heading `psi`
     /// (rad, from +x toward +y; read only at rest, where a torpedo's course is its heading) over one step
-    /// `dt` (s): within the surge limits and backwards along the course no faster than it can back, within the turn limit
+    /// `dt` (s): within the surge limits and never backwards along the course, within the turn limit
     /// across it, within the top speed, and in 3-D within the vertical limits.
     pub fn achievable<const D: usize>(&self, p: Vector<D>, psi: f64, dt: f64) -> Achievable<D> {
         let Some(h) = &self.heading else {
@@ -90,30 +87,25 @@ impl Capability {
                 radius: self.a_max,
             };
         };
-        let mut s = p.0[0].hypot(p.0[1]);
-        let (mut cos, mut sin) = if s > 0.0 {
+        let s = p.0[0].hypot(p.0[1]);
+        let (cos, sin) = if s > 0.0 {
             (p.0[0] / s, p.0[1] / s)
         } else {
             (psi.cos(), psi.sin())
         };
-        // Backing, its frame is its heading's, and its speed along it negative.
-        if h.astern > 0.0 && cos * psi.cos() + sin * psi.sin() < 0.0 {
-            (cos, sin, s) = (-cos, -sin, -s);
-        }
         let mut t = Vector::ZERO;
         let mut n = Vector::ZERO;
         (t.0[0], t.0[1]) = (cos, sin);
         (n.0[0], n.0[1]) = (-sin, cos);
         let top = self.v_max.unwrap_or(f64::INFINITY);
         let faster = h.surge.min(((top - s) / dt).max(0.0));
-        // Slowing through rest to astern where it can back.
-        let slower = h.surge.min(((s + h.astern) / dt).max(0.0));
+        let slower = h.surge.min(s / dt);
         // At rest a vehicle that turns on the spot may start any way: it turns first (its model turns
         // toward the command, then speeds up along the new heading).
         let side = if s == 0.0 && h.radius == 0.0 {
             h.surge
         } else {
-            h.sideways(s.max(0.0))
+            h.sideways(s)
         };
         let (mut lo, mut hi) = ([-slower, -side, 0.0], [faster, side, 0.0]);
         if s == 0.0 && h.radius == 0.0 {
@@ -200,7 +192,6 @@ mod tests {
                 radius,
                 steerage: 0.0,
                 loiter: 0.0,
-                astern: 0.0,
                 climb: 0.1,
                 climb_rate: 0.5,
             }),

@@ -23,7 +23,7 @@
 //!
 //! **The vehicle that flies** ([`Capability`]). The accelerations allowed are those the vehicle can
 //! have at its present state: a point mass's ball, or, for a vehicle that swims along its heading, a
-//! box in its own frame (its surge limits along its course, backwards only as far as it can back, its turn limit across it,
+//! box in its own frame (its surge limits along its course, never backwards, its turn limit across it,
 //! which a vehicle whose fins turn it only as it moves loses as it slows, and in 3-D its climb limits).
 //! Its stopping path is its own braking manoeuvre: it keeps its velocity for its actuators' lag, then
 //! brakes along its course at the braking it can hold.
@@ -609,14 +609,14 @@ impl Filter {
         if top.is_infinite() && me.loiter.is_none() {
             return wanted;
         }
-        let mut speed = v.norm();
-        let mut h = Vector::ZERO;
-        (h.0[0], h.0[1]) = (me.heading.cos(), me.heading.sin());
-        let mut course = if speed > 0.0 { v * (1.0 / speed) } else { h };
-        // Backing (astern), its course is still its heading, its speed along it negative.
-        if self.vehicle.heading.is_some_and(|h| h.astern > 0.0) && course.dot(h) < 0.0 {
-            (course, speed) = (-course, -speed);
-        }
+        let speed = v.norm();
+        let course = if speed > 0.0 {
+            v * (1.0 / speed)
+        } else {
+            let mut h = Vector::ZERO;
+            (h.0[0], h.0[1]) = (me.heading.cos(), me.heading.sin());
+            h
+        };
         if let Some(aim) = me.loiter {
             // Loitering: it keeps its speed at the ring's along its course (never losing steerage way)
             // and turns toward the ring's flow.
