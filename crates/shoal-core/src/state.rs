@@ -114,7 +114,7 @@ impl<const D: usize> State<D> {
         let formation = world
             .formation
             .as_ref()
-            .map(|f| Formation::new(f, &q, target, world.dt))
+            .map(|f| Formation::new(f, &q, target, world.dt, &obstacles))
             .transpose()?;
         if let (Some(f), Some(law)) = (&formation, &world.formation) {
             f.final_slots(law.spec.leader, &mut goals);

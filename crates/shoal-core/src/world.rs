@@ -240,14 +240,17 @@ impl<const D: usize> World<D> {
             .as_ref()
             .map(|f| {
                 let clearance = spec.safety.as_ref().map_or(0.0, |s| s.clearance);
-                FormationLaw::new(f, &law, &vehicle.capability(D), clearance)
+                let mut f = FormationLaw::new(f, &law, &vehicle.capability(D), clearance)?;
+                // With guidance the formation's reference point flies the planned way (its legs).
+                f.guidance = spec.guidance.clone();
+                Ok(f)
             })
             .transpose()?;
-        if formation.is_some() && (spec.guidance.is_some() || spec.escape.is_some()) {
+        if formation.is_some() && spec.escape.is_some() {
             return Err(Error::invalid(
                 "formation",
                 "on",
-                "steers the AUVs along its own waypoints: give it without guidance and escape",
+                "steers the AUVs along its own waypoints: give it without escape",
             ));
         }
         let interaction_range = filter
@@ -257,7 +260,7 @@ impl<const D: usize> World<D> {
             })
             .max(formation.as_ref().map_or(0.0, |f| f.interaction_range()));
         Ok(World {
-            guidance: spec.guidance.clone(),
+            guidance: spec.guidance.clone().filter(|_| formation.is_none()),
             navigation: spec.navigation.clone(),
             acoustic: spec.acoustic.clone(),
             safety: spec.safety.clone(),
@@ -384,10 +387,14 @@ impl<const D: usize> World<D> {
                 ));
             }
         }
+        let obstacles = self.obstacles_at(0.0);
         if let Some(f) = &self.formation {
             f.spec.check_swarm(q.len())?;
+            if f.guidance.is_some() {
+                // Its legs planned now, so a leg without a way is refused before the run.
+                crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
+            }
         }
-        let obstacles = self.obstacles_at(0.0);
         for (i, (qi, pi)) in q.iter().zip(p).enumerate() {
             if !qi.is_finite() {
                 return Err(Error::invalid(

@@ -477,11 +477,9 @@ class Scenario(SpecModel):
         return ScenarioError(source, key, value, reason)
 
     def _check_formation(self, source: str) -> None:
-        """A formation flies its own waypoints by its own law: refused beside guidance, escape and ORCA,
-        named by the key that asks for them."""
+        """A formation flies its own waypoints by its own law: refused beside escape and ORCA, named by the
+        key that asks for them (with ``[guidance]`` its legs are planned round obstacles)."""
         why = "[formation] flies its own waypoints by its own law: give one or the other"
-        if self.guidance is not None:
-            raise ScenarioError(source, "guidance", "[guidance]", f"{why} ([formation] or [guidance])")
         if self.controller.escape is not None:
             raise ScenarioError(source, "controller.escape", "[controller.escape]",
                                 f"{why} ([formation] or [controller.escape])")

@@ -22,6 +22,7 @@
 //! **Slots** are assigned at the start and whenever the shape changes or an AUV is lost, by CAPT's
 //! criterion (least sum of squared distances, [`crate::planning::assign`]).
 
+mod route;
 mod shape;
 mod spec;
 pub mod survey;
@@ -35,7 +36,7 @@ use crate::current::Current;
 use crate::error::Result;
 use crate::neighbors::Neighbours;
 use crate::obstacles::Obstacle;
-use crate::planning::assign;
+use crate::planning::{assign, GuidanceSpec};
 use crate::safety::Capability;
 use crate::vector::Vector;
 use serde::Serialize;
@@ -54,6 +55,9 @@ pub struct FormationLaw<const D: usize> {
     /// For vehicles that cannot stop or slide and turn only as they move (the REMUS 100): what its
     /// slots may ask of them. None for point masses and vehicles that turn on the spot.
     pub torpedo: Option<Torpedo>,
+    /// With `[guidance]`: how the reference point's transit legs are planned round obstacles (see
+    /// [`route`]).
+    pub guidance: Option<GuidanceSpec>,
 }
 
 /// What a formation may ask of a vehicle that swims only forward, within a speed range, and turns on
@@ -140,6 +144,7 @@ impl<const D: usize> FormationLaw<D> {
             clearance,
             spec: spec.clone(),
             torpedo,
+            guidance: None,
         })
     }
 
@@ -252,8 +257,15 @@ pub struct Formation<const D: usize> {
 }
 
 impl<const D: usize> Formation<D> {
-    /// At the start, for AUVs at `q` (m) heading for `target` (m) when no waypoints are given.
-    pub fn new(law: &FormationLaw<D>, q: &[Vector<D>], target: Vector<D>, dt: f64) -> Result<Self> {
+    /// At the start, for AUVs at `q` (m) heading for `target` (m) when no waypoints are given, among
+    /// `obstacles` where they are (its transit legs planned round them with guidance).
+    pub fn new(
+        law: &FormationLaw<D>,
+        q: &[Vector<D>],
+        target: Vector<D>,
+        dt: f64,
+        obstacles: &[Obstacle<D>],
+    ) -> Result<Self> {
         let spec = &law.spec;
         spec.check_swarm(q.len())?;
         let centroid = q.iter().fold(Vector::ZERO, |a, &b| a + b) * (1.0 / q.len() as f64);
@@ -266,6 +278,18 @@ impl<const D: usize> Formation<D> {
             (None, Some(_)) => Vec::new(),
             (None, None) => vec![target],
         };
+        // The legs guidance plans: to each waypoint given (or the target), and to the survey's first line.
+        let mut legs: Vec<route::Leg<D>> = waypoints
+            .iter()
+            .enumerate()
+            .map(|(k, &to)| route::Leg {
+                to,
+                key: match spec.waypoints {
+                    Some(_) => format!("formation.waypoints[{k}]"),
+                    None => "target.position".into(),
+                },
+            })
+            .collect();
         // The tightest turn (m) the shape's slots can follow: the survey's and the corners'.
         let turn_radius = law.turn_radius(&offsets::<D>(
             spec.shape,
@@ -285,7 +309,19 @@ impl<const D: usize> Formation<D> {
             let pass = q.len().div_ceil(spec.layers) as f64 * spec.spacing;
             let lines = survey.lawnmower(pass, turn_radius, from, depth);
             pattern = lines.iter().flat_map(|v| v.0).collect();
+            legs.push(route::Leg {
+                to: lines[0],
+                key: "formation.survey.area".into(),
+            });
             waypoints.extend(lines);
+        }
+        if let Some(g) = &law.guidance {
+            let planned = route::route(law, g, start, &legs, q.len(), obstacles)?;
+            // The survey's lines after its first point are flown as they are.
+            waypoints = planned
+                .into_iter()
+                .chain(waypoints.into_iter().skip(legs.len()))
+                .collect();
         }
         if law.torpedo.is_some() {
             // Corners rounded so that the slots can follow them (the survey's turns already are).

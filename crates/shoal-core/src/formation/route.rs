@@ -1,0 +1,161 @@
+//! A formation's way round obstacles with `[guidance]` (docs/formations.md, "Ways round obstacles"):
+//! each transit leg of the reference point (to every waypoint, and to the survey's first line) is
+//! planned by the guidance planner ([`crate::planning::Plan`]) among the obstacles that do not move,
+//! pulled taut, and its corners become waypoints of their own.
+//!
+//! A leg is planned twice. **Wide**: the reference point keeps ρ + s/2 + c from every obstacle (ρ the
+//! farthest slot of every shape it is given, s the spacing, c the guidance's clearance), so each slot
+//! keeps s/2 + c however the frame turns: the margin the narrow rule asks of a shape that fits.
+//! **Narrow** (with `narrow`): the reference keeps only the narrow shape's half-width across its way
+//! (and its layers' half-height) plus s/2 + c, and the narrow rule takes that shape where the way is too
+//! narrow for the one in force. The wide way is flown unless it does not exist or is longer than the
+//! narrow one by more than [`reshape_allowance`]; a leg with neither way is refused, naming it.
+
+use super::shape::{offsets, radius};
+use super::FormationLaw;
+use crate::error::{Error, Result};
+use crate::obstacles::Obstacle;
+use crate::planning::{length, region, GuidanceSpec, NoWay, Plan};
+use crate::vector::Vector;
+
+/// One leg's end and the key that names it in an error, with its value as written.
+pub struct Leg<const D: usize> {
+    pub to: Vector<D>,
+    pub key: String,
+}
+
+/// How far (m) the reference point may go round to keep the `wide` slots rather than take the
+/// `narrow` ones: twice (there and back) the farthest an AUV may move changing between them, the sum
+/// of the two shapes' radii, for while its AUVs change slots the reference point waits for them.
+pub fn reshape_allowance<const D: usize>(wide: &[Vector<D>], narrow: &[Vector<D>]) -> f64 {
+    2.0 * (radius(wide) + radius(narrow))
+}
+
+/// The reference point's way from `start` (m) through `legs` (each planned), then on through `rest` (m,
+/// the survey's lines, flown as they are), among `obstacles` (those that move are left out: they pass,
+/// and the local law meets them), for `n` AUVs.
+pub fn route<const D: usize>(
+    law: &FormationLaw<D>,
+    guidance: &GuidanceSpec,
+    start: Vector<D>,
+    legs: &[Leg<D>],
+    n: usize,
+    obstacles: &[Obstacle<D>],
+) -> Result<Vec<Vector<D>>> {
+    let spec = &law.spec;
+    let fixed: Vec<Obstacle<D>> = obstacles.iter().filter(|o| !o.moves()).cloned().collect();
+    if fixed.is_empty() {
+        return Ok(legs.iter().map(|l| l.to).collect());
+    }
+    let layout = |shape, spacing, listed| {
+        offsets::<D>(
+            shape,
+            spacing,
+            n,
+            spec.layers,
+            spec.layer_spacing.unwrap_or(spacing),
+            listed,
+        )
+    };
+    // The wide shape: the widest of the shapes it is given (at the start and by the schedule).
+    let mut shapes = vec![layout(spec.shape, spec.spacing, spec.slots.as_deref())];
+    let mut spacing = spec.spacing;
+    for r in &spec.schedule {
+        let s = r.spacing.unwrap_or(spacing);
+        shapes.push(layout(r.shape, s, None));
+        spacing = spacing.max(s);
+    }
+    let spacing = spacing.max(spec.spacing);
+    let far = |o: &[Vector<D>], across: bool| {
+        o.iter()
+            .map(|v| {
+                let mut w = *v;
+                if across {
+                    w.0[0] = 0.0;
+                }
+                w.norm()
+            })
+            .fold(0.0, f64::max)
+    };
+    let wide = shapes
+        .iter()
+        .map(|o| far(o, false))
+        .fold(0.0, f64::max);
+    let narrow = spec.narrow.map(|shape| layout(shape, spacing, None));
+    let room = 0.5 * spacing + guidance.clearance;
+    let wide_spec = GuidanceSpec {
+        clearance: wide + room,
+        ..guidance.clone()
+    };
+    let narrow_spec = narrow.as_ref().map(|o| GuidanceSpec {
+        clearance: far(o, true) + room,
+        ..guidance.clone()
+    });
+    let mut points = vec![start];
+    points.extend(legs.iter().map(|l| l.to));
+    let allowance = narrow
+        .as_ref()
+        .map_or(0.0, |o| reshape_allowance(&shapes[0], o));
+    // The leg's end is reached when the reference is within a spacing of it (then straight on to it).
+    let arrive = spacing.max(guidance.resolution);
+    let mut way = Vec::new();
+    let mut from = start;
+    for leg in legs {
+        let plan_for = |s: &GuidanceSpec| -> Result<(Option<Vec<Vector<D>>>, Option<NoWay>)> {
+            let bounds = region(s, &fixed, &points, leg.to, arrive);
+            let plan = Plan::new(s, bounds, &fixed, leg.to, arrive, None)?;
+            Ok(match plan.reach(from, None) {
+                Ok(()) => (plan.path(from), None),
+                Err(why) => (None, Some(why)),
+            })
+        };
+        let (wide_way, wide_why) = plan_for(&wide_spec)?;
+        let narrow_way = match &narrow_spec {
+            Some(s) => plan_for(s)?,
+            None => (None, None),
+        };
+        let chosen = match (wide_way, narrow_way.0) {
+            (Some(w), Some(nw)) if length(&w) > length(&nw) + allowance => nw,
+            (Some(w), _) => w,
+            (None, Some(nw)) => nw,
+            (None, None) => {
+                let at = |v: Vector<D>| {
+                    let r: Vec<f64> = v.0.iter().map(|x| (x * 10.0).round() / 10.0).collect();
+                    format!("{r:?}")
+                };
+                let why = narrow_way.1.or(wide_why).unwrap_or(NoWay::NoWay);
+                let reason = match (&narrow_spec, why) {
+                    (_, NoWay::TargetBlocked) => format!(
+                        "lies within {:.1} m of an obstacle, nearer than the formation's reference point \
+                         may come ({}its slots s/2 + the guidance's clearance from every obstacle)",
+                        narrow_spec.as_ref().unwrap_or(&wide_spec).clearance,
+                        if narrow_spec.is_some() { "in its narrow shape, " } else { "" }
+                    ),
+                    (None, _) => format!(
+                        "has no way from {} that keeps the formation's {} ({:.1} m from its reference \
+                         point to its farthest slot) {:.1} m from every obstacle: give `narrow` \
+                         (\"column\") to pass narrow places in another shape, or a smaller spacing",
+                        at(from),
+                        spec.shape.name(),
+                        wide,
+                        room
+                    ),
+                    (Some(s), _) => format!(
+                        "has no way from {} on which even the narrow shape ({}) fits: its reference \
+                         point {:.1} m from every obstacle (its half-width, s/2 and the guidance's \
+                         clearance); no way the formation can fly",
+                        at(from),
+                        spec.narrow.map_or("", |n| n.name()),
+                        s.clearance
+                    ),
+                };
+                return Err(Error::invalid(leg.key.clone(), at(leg.to), reason));
+            }
+        };
+        // The corners (the way starts where the leg starts), then the leg's end itself.
+        way.extend(chosen.into_iter().skip(1).filter(|&p| (p - leg.to).norm() > 1e-9));
+        way.push(leg.to);
+        from = leg.to;
+    }
+    Ok(way)
+}
