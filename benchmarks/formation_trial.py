@@ -10,7 +10,8 @@ waypoints drawn uniformly in [40, 330]² m, spacing 10 m, 1.5 m/s, at the defaul
 ``[guidance]`` at its defaults, so the legs are planned round the discs).
 
 With ``--worlds N``: N random worlds whose waypoint legs cross obstacles, each flown with ``[guidance]`` at
-its defaults, with and without the filter. A world is one of four kinds, drawn in turn:
+its defaults (``--without-guidance``: without it, to compare), with and without the filter. A world is one of four
+kinds, drawn in turn:
 
 - ``discs``: 4 to 10 discs (radius 3 to 15 m) on and beside the legs between 2 or 3 waypoints;
 - ``polygons``: 3 to 6 convex polygons (4 to 6 vertices, 8 to 30 m across) on the legs;
@@ -199,6 +200,8 @@ def world_trial(args: argparse.Namespace) -> None:
         data, drawn = random_world(rng, kind, args.vehicle)
         for safety in (False, True):
             d = dict(data)
+            if args.without_guidance:
+                d.pop("guidance")
             if safety:
                 d["safety"] = {"filter": {}}
             label = f"world {w} {drawn} {'filter' if safety else 'no filter'}"
@@ -217,19 +220,21 @@ def world_trial(args: argparse.Namespace) -> None:
             counts[(kind, safety)]["collided"] += m["collisions"] > 0
             counts[(kind, safety)]["stalled"] += m["outcome"] == "stalled"
             counts[(kind, safety)]["unfinished"] += not m["formation_finished"]
+            counts[(kind, safety)]["narrowed"] += any(s == drawn["narrow"] for _, s in m["reshapes"])
             if not ok:
                 cov = m.get("coverage_fraction")
                 print(f"{label}: {m['outcome']}, {m['collisions']} collisions, finished {m['formation_finished']}"
                       f"{'' if cov is None else f', coverage {cov:.1%}'}, slot error RMS {m['slot_error_rms_m']:.1f} m, "
                       f"stalls {[s['cause'] for s in m['stall_events']][:2]}", flush=True)
-    print("| kind | setting | worlds flown | success | collided | stalled | unfinished | refused | skipped |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| kind | setting | worlds flown | success | collided | stalled | unfinished | took the narrow shape | refused "
+          "| skipped |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for kind in kinds + ["all"]:
         for safety in (False, True):
             c = sum((counts[(k, safety)] for k in kinds if kind in (k, "all")), collections.Counter())
             flown = c["success"] + c["failed"]
             print(f"| {kind} | {'filter' if safety else 'no filter'} | {flown} | {c['success']} | {c['collided']} "
-                  f"| {c['stalled']} | {c['unfinished']} | {c['refused']} | {c['skipped']} |")
+                  f"| {c['stalled']} | {c['unfinished']} | {c['narrowed']} | {c['refused']} | {c['skipped']} |")
 
 
 def main() -> None:
@@ -239,6 +244,7 @@ def main() -> None:
     parser.add_argument("--guidance", action="store_true", help="the escort trial with [guidance]")
     parser.add_argument("--worlds", type=int, default=0, help="random worlds whose legs cross obstacles")
     parser.add_argument("--kind", choices=KINDS, default=None)
+    parser.add_argument("--without-guidance", action="store_true", help="the random worlds flown without [guidance]")
     parser.add_argument("--vehicle", choices=("double_integrator", "remus100"), default="double_integrator")
     args = parser.parse_args()
     if args.worlds:

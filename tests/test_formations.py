@@ -237,6 +237,71 @@ def test_the_line_goes_through_a_strait_in_column_and_spreads_out_after(gap, n):
     assert lateral_spread(run, len(run.t) - 1, np.array([0.0, 1.0])) == pytest.approx(10.0 * (n - 1), abs=2.5)
 
 
+def open_water(formation: dict, n: int, obstacles: list, duration: float, **tables) -> shoal.Scenario:
+    """`n` double integrators in a grid at (10, 10) m flying `formation` among `obstacles` (no paper discs)."""
+    return scenario(formation, n=n, duration=duration, obstacles=obstacles, **tables)
+
+
+@pytest.mark.parametrize("safety", [{}, {"filter": {}}])
+def test_with_guidance_the_formation_goes_round_what_its_leg_crosses(safety):
+    """A wedge's leg runs straight through a row of five discs (6 m, 9 m gaps): without guidance the row
+    holds it (a stall, never finished); with `[guidance]` its reference point flies the planned way round
+    the row, wide enough for the wedge, and every AUV finishes in its slot with no collision, with the
+    filter and without."""
+    f = {"shape": "wedge", "spacing": 10.0, "speed": 2.0, "waypoints": [[40.0, 300.0]]}
+    centres = np.array([[35.0 + dx, 150.0] for dx in (-30.0, -15.0, 0.0, 15.0, 30.0)])
+    row = [{"type": "disc", "centre": c.tolist(), "radius": 6.0} for c in centres]
+    tables = {"safety": safety} if safety else {}
+    held = shoal.simulate(open_water(f, 5, row, 300.0, **tables)).metrics
+    assert not held["formation_finished"] and held["outcome"] == "stalled"
+    run = shoal.simulate(open_water(f, 5, row, 300.0, guidance={}, **tables))
+    m = run.metrics
+    assert m["collisions"] == 0 and m["formation_finished"] and m["outcome"] == "success", m["stall_events"]
+    assert m["time_in_formation_fraction"] > 0.9 and m["reshapes"] == []
+    # Round the row, every AUV kept well off it: its slot s/2 and the guidance's clearance away.
+    gaps = np.linalg.norm(run.positions[:, :, None] - centres, axis=-1) - 6.0
+    assert gaps.min() > 6.0
+    assert m["reference_path_length_m"] > np.hypot(40.0 - 17.0, 300.0 - 17.0) + 10.0
+
+
+def strait(gap: float) -> list:
+    """A breakwater 25 m thick across y = 100–125 m, 500 m each side of a `gap` m strait at x = 150 m: going
+    round it is far longer than passing it."""
+    x0 = 150.0 - gap / 2
+    return [{"type": "box", "min": [x0 - 500.0, 100.0], "max": [x0, 125.0]},
+            {"type": "box", "min": [x0 + gap, 100.0], "max": [x0 + gap + 500.0, 125.0]}]
+
+
+def test_with_guidance_a_line_takes_a_strait_in_column_on_its_planned_way():
+    """The leg to a waypoint beside the strait, not in line with it: the planned way bends through the
+    strait, the line takes it in column (the narrow rule) and spreads out after, with no collision."""
+    f = {"shape": "line_abreast", "spacing": 10.0, "speed": 2.0, "narrow": "column",
+         "waypoints": [[60.0, 60.0], [250.0, 230.0]]}
+    run = shoal.simulate(open_water(f, 5, strait(22.0), 350.0, guidance={}, safety={"filter": {}}))
+    m = run.metrics
+    assert m["collisions"] == 0 and m["formation_finished"] and m["outcome"] == "success", m["stall_events"]
+    assert [s for _, s in m["reshapes"]] == ["column", "line_abreast"]
+    inside = (run.positions[:, :, 1] > 100.0) & (run.positions[:, :, 1] < 125.0)
+    assert inside.any() and np.all(np.abs(run.positions[:, :, 0][inside] - 150.0) < 11.0)
+
+
+def test_with_guidance_what_the_formation_cannot_fly_is_refused_naming_the_leg():
+    """A strait the line cannot pass, with no narrow shape and no way round in reach: refused at the leg,
+    naming `narrow`; with a column allowed, flown. A waypoint inside an obstacle: refused at it."""
+    f = {"shape": "line_abreast", "spacing": 10.0, "waypoints": [[150.0, 60.0], [150.0, 200.0]]}
+    bounded = {"bounds": [[-100.0, -20.0], [400.0, 300.0]]}
+    with pytest.raises(ScenarioError) as e:
+        open_water(f, 5, strait(22.0), 300.0, guidance=bounded)
+    assert e.value.key == "formation.waypoints[1]" and "narrow" in e.value.reason, str(e.value)
+    open_water(f | {"narrow": "column"}, 5, strait(22.0), 300.0, guidance=bounded)
+    with pytest.raises(ScenarioError) as e:
+        open_water(f | {"narrow": "column"}, 5, strait(8.0), 300.0, guidance=bounded)
+    assert e.value.key == "formation.waypoints[1]" and "no way the formation can fly" in e.value.reason, str(e.value)
+    with pytest.raises(ScenarioError) as e:
+        open_water(f | {"waypoints": [[150.0, 60.0], [100.0, 112.0]]}, 5, strait(22.0), 300.0, guidance={})
+    assert e.value.key == "formation.waypoints[1]" and "within" in e.value.reason, str(e.value)
+
+
 def test_the_built_ins_fly_in_formation_safely():
     for name in ("survey-strait", "escort-wedge", "survey-3d"):
         m = shoal.simulate(shoal.Scenario.load(name)).metrics
@@ -247,12 +312,11 @@ def test_the_built_ins_fly_in_formation_safely():
 
 
 @pytest.mark.parametrize("tables, key", [
-    ({"guidance": {}}, "guidance"),
     ({"controller": {"escape": {}}}, "controller.escape"),
     ({"controller": {"terms": [{"type": "orca"}]}}, "controller.terms[0].type"),
 ])
 def test_what_a_formation_does_not_take_is_named_by_its_own_key(tables, key):
-    """A formation beside guidance, escape or ORCA is refused at the key that asks for them (not at
+    """A formation beside escape or ORCA is refused at the key that asks for them (not at
     `formation`, with the whole table as its value)."""
     data = shoal.Scenario.load("paper").to_dict()
     data.pop("provenance")

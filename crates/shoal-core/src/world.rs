@@ -360,6 +360,17 @@ impl<const D: usize> World<D> {
         }
     }
 
+    /// As [`World::check_state`], and a formation's legs planned with guidance, so that a leg it cannot
+    /// fly is refused before the run (the run's start plans them again).
+    pub fn check_start(&self, q: &[Vector<D>], p: &[Vector<D>]) -> Result<()> {
+        self.check_state(q, p)?;
+        if let Some(f) = self.formation.as_ref().filter(|f| f.guidance.is_some()) {
+            let obstacles = self.obstacles_at(0.0);
+            crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
+        }
+        Ok(())
+    }
+
     /// Checks an initial state: finite values, at least one agent, no agent inside an obstacle (where it
     /// is at t = 0), none faster than its vehicle can go, and with guidance, a planning grid that is not
     /// too large.
@@ -387,14 +398,10 @@ impl<const D: usize> World<D> {
                 ));
             }
         }
-        let obstacles = self.obstacles_at(0.0);
         if let Some(f) = &self.formation {
             f.spec.check_swarm(q.len())?;
-            if f.guidance.is_some() {
-                // Its legs planned now, so a leg without a way is refused before the run.
-                crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
-            }
         }
+        let obstacles = self.obstacles_at(0.0);
         for (i, (qi, pi)) in q.iter().zip(p).enumerate() {
             if !qi.is_finite() {
                 return Err(Error::invalid(

@@ -63,14 +63,15 @@ impl World {
         by_dim!(&self.inner, w => w.has_moving_obstacles())
     }
 
-    /// Checks an initial state, positions q and velocities p (N, D) in m and m/s; raises ParameterError.
+    /// Checks an initial state, positions q and velocities p (N, D) in m and m/s (with a formation and
+    /// guidance, its legs planned); raises ParameterError.
     fn check_state(
         &self,
         q: PyReadonlyArray2<'_, f64>,
         p: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<()> {
         let (q, p) = (flat(&q, self.dim, "q")?, flat(&p, self.dim, "p")?);
-        by_dim!(&self.inner, w => w.check_state(&vectors(q), &vectors(p))).map_err(to_py)
+        by_dim!(&self.inner, w => w.check_start(&vectors(q), &vectors(p))).map_err(to_py)
     }
 
     /// Every obstacle's reference radius R_ref (M,) in m.

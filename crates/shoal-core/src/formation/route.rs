@@ -9,7 +9,11 @@
 //! **Narrow** (with `narrow`): the reference keeps only the narrow shape's half-width across its way
 //! (and its layers' half-height) plus s/2 + c, and the narrow rule takes that shape where the way is too
 //! narrow for the one in force. The wide way is flown unless it does not exist or is longer than the
-//! narrow one by more than [`reshape_allowance`]; a leg with neither way is refused, naming it.
+//! narrow one by more than [`reshape_allowance`]. A leg with neither is flown on the reference point's
+//! own way (the guidance's clearance c) only where an end of it (the start, or a waypoint) is itself
+//! nearer an obstacle than those plans keep, so the formation forms or ends beside it; otherwise a
+//! passage on it is too narrow for the shape and the leg is refused, naming it (and `narrow`, if not
+//! given), as is a leg without even the reference point's own way.
 
 use super::shape::{offsets, radius};
 use super::FormationLaw;
@@ -100,47 +104,64 @@ pub fn route<const D: usize>(
     let arrive = spacing.max(guidance.resolution);
     let mut way = Vec::new();
     let mut from = start;
+    let at = |v: Vector<D>| {
+        let r: Vec<f64> = v.0.iter().map(|x| (x * 10.0).round() / 10.0).collect();
+        format!("{r:?}")
+    };
     for leg in legs {
-        let plan_for = |s: &GuidanceSpec| -> Result<(Option<Vec<Vector<D>>>, Option<NoWay>)> {
+        let plan_for = |s: &GuidanceSpec| -> Result<std::result::Result<Vec<Vector<D>>, NoWay>> {
             let bounds = region(s, &fixed, &points, leg.to, arrive);
             let plan = Plan::new(s, bounds, &fixed, leg.to, arrive, None)?;
-            Ok(match plan.reach(from, None) {
-                Ok(()) => (plan.path(from), None),
-                Err(why) => (None, Some(why)),
-            })
+            Ok(plan
+                .reach(from, None)
+                .and_then(|()| plan.path(from).ok_or(NoWay::NoWay)))
         };
-        let (wide_way, wide_why) = plan_for(&wide_spec)?;
-        let narrow_way = match &narrow_spec {
-            Some(s) => plan_for(s)?,
-            None => (None, None),
+        // An end of the leg nearer an obstacle than a plan keeps excuses that plan: there the
+        // formation forms or ends beside the obstacle, its slots the law's to keep off it.
+        let crowded = |s: &GuidanceSpec| {
+            [from, leg.to]
+                .iter()
+                .any(|&p| fixed.iter().any(|o| o.clearance(p) < s.clearance))
         };
-        let chosen = match (wide_way, narrow_way.0) {
-            (Some(w), Some(nw)) if length(&w) > length(&nw) + allowance => nw,
-            (Some(w), _) => w,
-            (None, Some(nw)) => nw,
-            (None, None) => {
-                let at = |v: Vector<D>| {
-                    let r: Vec<f64> = v.0.iter().map(|x| (x * 10.0).round() / 10.0).collect();
-                    format!("{r:?}")
-                };
-                let why = narrow_way.1.or(wide_why).unwrap_or(NoWay::NoWay);
-                let reason = match (&narrow_spec, why) {
-                    (_, NoWay::TargetBlocked) => format!(
-                        "lies within {:.1} m of an obstacle, nearer than the formation's reference point \
-                         may come ({}its slots s/2 + the guidance's clearance from every obstacle)",
-                        narrow_spec.as_ref().unwrap_or(&wide_spec).clearance,
-                        if narrow_spec.is_some() { "in its narrow shape, " } else { "" }
+        let wide_way = plan_for(&wide_spec)?;
+        let narrow_way = narrow_spec.as_ref().map(plan_for).transpose()?;
+        let chosen = match (wide_way, narrow_way) {
+            (Ok(w), Some(Ok(nw))) if length(&w) > length(&nw) + allowance => nw,
+            (Ok(w), _) => w,
+            (Err(_), Some(Ok(nw))) => nw,
+            (Err(_), _) => {
+                let excused = crowded(&wide_spec)
+                    && narrow_spec.as_ref().is_none_or(|s| crowded(s));
+                let bare = plan_for(guidance)?;
+                let reason = match (&bare, excused, &narrow_spec) {
+                    (Ok(b), true, _) => {
+                        way.extend(b.iter().skip(1).copied().filter(|&p| (p - leg.to).norm() > 1e-9));
+                        way.push(leg.to);
+                        from = leg.to;
+                        continue;
+                    }
+                    (Err(NoWay::TargetBlocked), _, _) => format!(
+                        "lies in or within {:.1} m of an obstacle (the guidance's clearance): the \
+                         formation's reference point cannot come to it",
+                        guidance.clearance
                     ),
-                    (None, _) => format!(
-                        "has no way from {} that keeps the formation's {} ({:.1} m from its reference \
-                         point to its farthest slot) {:.1} m from every obstacle: give `narrow` \
-                         (\"column\") to pass narrow places in another shape, or a smaller spacing",
+                    (Err(_), _, _) => format!(
+                        "has no way from {} that keeps even the formation's reference point alone {:.1} m \
+                         (the guidance's clearance) from every obstacle",
+                        at(from),
+                        guidance.clearance
+                    ),
+                    (Ok(_), false, None) => format!(
+                        "has no way from {} that keeps every slot of the formation's {} ({:.1} m from \
+                         its reference point to its farthest slot) {:.1} m (s/2 and the guidance's \
+                         clearance) from every obstacle: give `narrow` (\"column\") to pass narrow \
+                         places in another shape, or a smaller spacing",
                         at(from),
                         spec.shape.name(),
                         wide,
                         room
                     ),
-                    (Some(s), _) => format!(
+                    (Ok(_), false, Some(s)) => format!(
                         "has no way from {} on which even the narrow shape ({}) fits: its reference \
                          point {:.1} m from every obstacle (its half-width, s/2 and the guidance's \
                          clearance); no way the formation can fly",
