@@ -287,16 +287,18 @@ def test_with_guidance_a_line_takes_a_strait_in_column_on_its_planned_way():
 
 def test_with_guidance_what_the_formation_cannot_fly_is_refused_naming_the_leg():
     """A strait the line cannot pass, with no narrow shape and no way round in reach: refused at the leg,
-    naming `narrow`; with a column allowed, flown. A waypoint inside an obstacle: refused at it."""
+    naming `narrow`; with a column allowed, flown; one too narrow for the column (12 m), or for the
+    reference point itself (6 m), refused. A waypoint inside an obstacle: refused at it."""
     f = {"shape": "line_abreast", "spacing": 10.0, "waypoints": [[150.0, 60.0], [150.0, 200.0]]}
     bounded = {"bounds": [[-100.0, -20.0], [400.0, 300.0]]}
     with pytest.raises(ScenarioError) as e:
         open_water(f, 5, strait(22.0), 300.0, guidance=bounded)
     assert e.value.key == "formation.waypoints[1]" and "narrow" in e.value.reason, str(e.value)
     open_water(f | {"narrow": "column"}, 5, strait(22.0), 300.0, guidance=bounded)
-    with pytest.raises(ScenarioError) as e:
-        open_water(f | {"narrow": "column"}, 5, strait(8.0), 300.0, guidance=bounded)
-    assert e.value.key == "formation.waypoints[1]" and "no way the formation can fly" in e.value.reason, str(e.value)
+    for gap, words in ((12.0, "no way the formation can fly"), (6.0, "reference point alone")):
+        with pytest.raises(ScenarioError) as e:
+            open_water(f | {"narrow": "column"}, 5, strait(gap), 300.0, guidance=bounded)
+        assert e.value.key == "formation.waypoints[1]" and words in e.value.reason, str(e.value)
     with pytest.raises(ScenarioError) as e:
         open_water(f | {"waypoints": [[150.0, 60.0], [100.0, 112.0]]}, 5, strait(22.0), 300.0, guidance={})
     assert e.value.key == "formation.waypoints[1]" and "within" in e.value.reason, str(e.value)
