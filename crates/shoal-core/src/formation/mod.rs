@@ -333,6 +333,13 @@ impl<const D: usize> Formation<D> {
         let yaw = heading_to(start, waypoints[0]).unwrap_or(0.0);
         let final_yaw = match waypoints.len() {
             1 => yaw,
+            // A planned way may end on a short last piece past an obstacle's corner: the formation
+            // ends heading along the last piece at least a spacing long.
+            k if law.guidance.is_some() => (1..k)
+                .rev()
+                .find(|&j| (waypoints[j] - waypoints[j - 1]).norm() >= spec.spacing)
+                .and_then(|j| heading_to(waypoints[j - 1], waypoints[j]))
+                .unwrap_or(yaw),
             k => heading_to(waypoints[k - 2], waypoints[k - 1]).unwrap_or(yaw),
         };
         let mut f = Formation {
@@ -604,7 +611,13 @@ impl<const D: usize> Formation<D> {
             } else {
                 Vector::ZERO
             };
-            self.set_slot_velocities(v, 0.0, Vector::ZERO, spec.leader);
+            if law.guidance.is_some() {
+                // A planned way's last piece may be short: the frame turns on to the heading its AUVs'
+                // arrival is measured at (see `final_slots`).
+                let error = wrap(self.final_turn.s.atan2(self.final_turn.c) - self.yaw);
+                omega = (error / dt).clamp(-turn_rate, turn_rate);
+            }
+            self.set_slot_velocities(v, omega, Vector::ZERO, spec.leader);
         }
         self.yaw = wrap(self.yaw + omega * dt);
         self.turn = Turn::by(self.yaw);
@@ -652,6 +665,18 @@ impl<const D: usize> Formation<D> {
         let (_, o, (behind, ahead)) = self.fitting.as_ref().expect("laid out above");
         let (o, behind, ahead) = (o.as_slice(), *behind, *ahead);
         let margin = 0.5 * spacing + law.clearance;
+        if law.guidance.is_some() {
+            // A planned way bends: the shape is tried along it, on the reference point's track behind
+            // and its waypoints ahead, turned to the way's heading there.
+            let fits = |(at, turn): (Vector<D>, Turn)| {
+                o.iter().all(|&v| {
+                    let slot = at + turn.apply(v);
+                    obstacles.iter().all(|ob| ob.clearance(slot) >= margin)
+                })
+            };
+            return self.along_track(behind, 0.5 * spacing).into_iter().all(fits)
+                && self.along_way(ahead, 0.5 * spacing).into_iter().all(fits);
+        }
         let mut forward = Vector::ZERO;
         (forward.0[0], forward.0[1]) = (self.turn.c, self.turn.s);
         let steps = ((behind + ahead) / (0.5 * spacing)).ceil() as usize;
@@ -663,6 +688,61 @@ impl<const D: usize> Formation<D> {
                 obstacles.iter().all(|ob| ob.clearance(slot) >= margin)
             })
         })
+    }
+
+    /// Points (m) on the reference point's track, every `every` m back to `reach` m behind it, each with
+    /// the track's heading there (the frame's where the track has not yet moved).
+    fn along_track(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
+        let track: Vec<Vector<D>> = self
+            .report
+            .reference
+            .chunks_exact(D)
+            .rev()
+            .map(Vector::from_slice)
+            .collect();
+        let mut out = Vec::new();
+        let (mut walked, mut next) = (0.0, 0.0);
+        let mut turn = self.turn;
+        for w in track.windows(2) {
+            let piece = (w[0] - w[1]).norm();
+            if let Some(yaw) = heading_to(w[1], w[0]) {
+                turn = Turn::by(yaw);
+            }
+            while next <= walked + piece && next <= reach {
+                let f = if piece > 0.0 { (next - walked) / piece } else { 0.0 };
+                out.push((w[0] + (w[1] - w[0]) * f, turn));
+                next += every;
+            }
+            walked += piece;
+            if walked > reach {
+                break;
+            }
+        }
+        if out.is_empty() {
+            out.push((self.reference, self.turn));
+        }
+        out
+    }
+
+    /// Points (m) on the way ahead (to the next waypoints), every `every` m up to `reach` m, each with
+    /// the heading of its piece of the way.
+    fn along_way(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
+        let mut out = Vec::new();
+        let (mut from, mut walked, mut next) = (self.reference, 0.0, every);
+        for &to in &self.waypoints[self.next.min(self.waypoints.len())..] {
+            let piece = (to - from).norm();
+            let turn = heading_to(from, to).map_or(self.turn, Turn::by);
+            while next <= walked + piece && next <= reach {
+                out.push((from + (to - from) * ((next - walked) / piece), turn));
+                next += every;
+            }
+            walked += piece;
+            from = to;
+            if walked > reach {
+                break;
+            }
+        }
+        out
     }
 
     /// Every slot's velocity over ground (m/s): the frame's `velocity` and its turn at `omega` (rad/s);
