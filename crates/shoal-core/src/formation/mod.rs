@@ -674,7 +674,10 @@ impl<const D: usize> Formation<D> {
                     obstacles.iter().all(|ob| ob.clearance(slot) >= margin)
                 })
             };
-            return self.along_track(behind, 0.5 * spacing).into_iter().all(fits)
+            return self
+                .along_track(behind, 0.5 * spacing)
+                .into_iter()
+                .all(fits)
                 && self.along_way(ahead, 0.5 * spacing).into_iter().all(fits);
         }
         let mut forward = Vector::ZERO;
@@ -709,7 +712,11 @@ impl<const D: usize> Formation<D> {
                 turn = Turn::by(yaw);
             }
             while next <= walked + piece && next <= reach {
-                let f = if piece > 0.0 { (next - walked) / piece } else { 0.0 };
+                let f = if piece > 0.0 {
+                    (next - walked) / piece
+                } else {
+                    0.0
+                };
                 out.push((w[0] + (w[1] - w[0]) * f, turn));
                 next += every;
             }

@@ -35,9 +35,10 @@ pub fn reshape_allowance<const D: usize>(wide: &[Vector<D>], narrow: &[Vector<D>
     2.0 * (radius(wide) + radius(narrow))
 }
 
-/// The reference point's way from `start` (m) through `legs` (each planned), then on through `rest` (m,
-/// the survey's lines, flown as they are), among `obstacles` (those that move are left out: they pass,
-/// and the local law meets them), for `n` AUVs.
+/// The reference point's way (m) from `start` (m) through `legs`, each planned among `obstacles` (those
+/// that move are left out: they pass, and the local law meets them), for `n` AUVs: the corners of each
+/// leg's way, then its end. The guidance's `flyable` and `replan_every` do not apply: the formation
+/// law, not the target terms, flies the way, and the obstacles it is planned among stay where they are.
 pub fn route<const D: usize>(
     law: &FormationLaw<D>,
     guidance: &GuidanceSpec,
@@ -69,7 +70,6 @@ pub fn route<const D: usize>(
         shapes.push(layout(r.shape, s, None));
         spacing = spacing.max(s);
     }
-    let spacing = spacing.max(spec.spacing);
     let far = |o: &[Vector<D>], across: bool| {
         o.iter()
             .map(|v| {
@@ -81,10 +81,7 @@ pub fn route<const D: usize>(
             })
             .fold(0.0, f64::max)
     };
-    let wide = shapes
-        .iter()
-        .map(|o| far(o, false))
-        .fold(0.0, f64::max);
+    let wide = shapes.iter().map(|o| far(o, false)).fold(0.0, f64::max);
     let narrow = spec.narrow.map(|shape| layout(shape, spacing, None));
     let room = 0.5 * spacing + guidance.clearance;
     let wide_spec = GuidanceSpec {
@@ -130,8 +127,7 @@ pub fn route<const D: usize>(
             (Ok(w), _) => w,
             (Err(_), Some(Ok(nw))) => nw,
             (Err(_), _) => {
-                let excused = crowded(&wide_spec)
-                    && narrow_spec.as_ref().is_none_or(|s| crowded(s));
+                let excused = crowded(&wide_spec) && narrow_spec.as_ref().map_or(true, crowded);
                 let bare = plan_for(guidance)?;
                 let reason = match (&bare, excused, &narrow_spec) {
                     (Ok(b), true, _) => {
@@ -174,7 +170,12 @@ pub fn route<const D: usize>(
             }
         };
         // The corners (the way starts where the leg starts), then the leg's end itself.
-        way.extend(chosen.into_iter().skip(1).filter(|&p| (p - leg.to).norm() > 1e-9));
+        way.extend(
+            chosen
+                .into_iter()
+                .skip(1)
+                .filter(|&p| (p - leg.to).norm() > 1e-9),
+        );
         way.push(leg.to);
         from = leg.to;
     }
