@@ -15,8 +15,9 @@ kinds, drawn in turn:
 
 - ``discs``: 4 to 10 discs (radius 3 to 15 m) on and beside the legs between 2 or 3 waypoints;
 - ``polygons``: 3 to 6 convex polygons (4 to 6 vertices, 8 to 30 m across) on the legs;
-- ``strait``: a wall (20 to 40 m thick, at any angle) across the first leg with a gap of 16 to 60 m in it,
-  150 to 500 m each side, so that going round is often longer than passing in column;
+- ``strait``: a wall (20 to 40 m thick, at any angle) across the first leg with a gap of 16 to 60 m in it, up to
+  60 m to either side of the leg, the wall 150 to 500 m long on each side, so that going round is often longer
+  than passing in column;
 - ``survey``: a strait as above, then a survey (a star-shaped polygon of 4 to 7 vertices, 40 to 80 m from
   its centre) behind it, flown line abreast.
 
@@ -100,7 +101,7 @@ def wall(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, gap: float) -> 
     """Two polygons across the segment a→b at its middle, `gap` m apart along the wall."""
     along = (b - a) / np.linalg.norm(b - a)
     across = np.array([-along[1], along[0]])
-    mid = a + (b - a) * rng.uniform(0.4, 0.6)
+    mid = a + (b - a) * rng.uniform(0.4, 0.6) + across * rng.uniform(-60.0, 60.0)  # not always on the leg
     thick = float(rng.uniform(20.0, 40.0))
     out = []
     for side in (-1.0, 1.0):
