@@ -696,37 +696,32 @@ impl<const D: usize> Formation<D> {
     /// Points (m) on the reference point's track, every `every` m back to `reach` m behind it, each with
     /// the track's heading there (the frame's where the track has not yet moved).
     fn along_track(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
-        let track: Vec<Vector<D>> = self
+        // Read back from the latest point only as far as `reach`.
+        let mut track = self
             .report
             .reference
             .chunks_exact(D)
             .rev()
-            .map(Vector::from_slice)
-            .collect();
-        let mut out = Vec::new();
-        let (mut walked, mut next) = (0.0, 0.0);
-        let mut turn = self.turn;
-        for w in track.windows(2) {
-            let piece = (w[0] - w[1]).norm();
-            if let Some(yaw) = heading_to(w[1], w[0]) {
+            .map(Vector::from_slice);
+        let mut out = vec![(self.reference, self.turn)];
+        let Some(mut at) = track.next() else {
+            return out;
+        };
+        let (mut walked, mut next, mut turn) = (0.0, every, self.turn);
+        for back in track {
+            let piece = (at - back).norm();
+            if let Some(yaw) = heading_to(back, at) {
                 turn = Turn::by(yaw);
             }
             while next <= walked + piece && next <= reach {
-                let f = if piece > 0.0 {
-                    (next - walked) / piece
-                } else {
-                    0.0
-                };
-                out.push((w[0] + (w[1] - w[0]) * f, turn));
+                out.push((at + (back - at) * ((next - walked) / piece), turn));
                 next += every;
             }
             walked += piece;
+            at = back;
             if walked > reach {
                 break;
             }
-        }
-        if out.is_empty() {
-            out.push((self.reference, self.turn));
         }
         out
     }
