@@ -240,14 +240,17 @@ impl<const D: usize> World<D> {
             .as_ref()
             .map(|f| {
                 let clearance = spec.safety.as_ref().map_or(0.0, |s| s.clearance);
-                FormationLaw::new(f, &law, &vehicle.capability(D), clearance)
+                let mut f = FormationLaw::new(f, &law, &vehicle.capability(D), clearance)?;
+                // With guidance the formation's reference point flies the planned way (its legs).
+                f.guidance = spec.guidance.clone();
+                Ok(f)
             })
             .transpose()?;
-        if formation.is_some() && (spec.guidance.is_some() || spec.escape.is_some()) {
+        if formation.is_some() && spec.escape.is_some() {
             return Err(Error::invalid(
                 "formation",
                 "on",
-                "steers the AUVs along its own waypoints: give it without guidance and escape",
+                "steers the AUVs along its own waypoints: give it without escape",
             ));
         }
         let interaction_range = filter
@@ -257,7 +260,7 @@ impl<const D: usize> World<D> {
             })
             .max(formation.as_ref().map_or(0.0, |f| f.interaction_range()));
         Ok(World {
-            guidance: spec.guidance.clone(),
+            guidance: spec.guidance.clone().filter(|_| formation.is_none()),
             navigation: spec.navigation.clone(),
             acoustic: spec.acoustic.clone(),
             safety: spec.safety.clone(),
@@ -355,6 +358,17 @@ impl<const D: usize> World<D> {
             r if r > 0.0 => r,
             _ => DEFAULT_PROXIMITY_RANGE,
         }
+    }
+
+    /// As [`World::check_state`], and a formation's legs planned with guidance, so that a leg it cannot
+    /// fly is refused before the run (the run's start plans them again).
+    pub fn check_start(&self, q: &[Vector<D>], p: &[Vector<D>]) -> Result<()> {
+        self.check_state(q, p)?;
+        if let Some(f) = self.formation.as_ref().filter(|f| f.guidance.is_some()) {
+            let obstacles = self.obstacles_at(0.0);
+            crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
+        }
+        Ok(())
     }
 
     /// Checks an initial state: finite values, at least one agent, no agent inside an obstacle (where it

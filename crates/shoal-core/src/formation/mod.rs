@@ -22,6 +22,7 @@
 //! **Slots** are assigned at the start and whenever the shape changes or an AUV is lost, by CAPT's
 //! criterion (least sum of squared distances, [`crate::planning::assign`]).
 
+mod route;
 mod shape;
 mod spec;
 pub mod survey;
@@ -35,7 +36,7 @@ use crate::current::Current;
 use crate::error::Result;
 use crate::neighbors::Neighbours;
 use crate::obstacles::Obstacle;
-use crate::planning::assign;
+use crate::planning::{assign, GuidanceSpec};
 use crate::safety::Capability;
 use crate::vector::Vector;
 use serde::Serialize;
@@ -54,6 +55,9 @@ pub struct FormationLaw<const D: usize> {
     /// For vehicles that cannot stop or slide and turn only as they move (the REMUS 100): what its
     /// slots may ask of them. None for point masses and vehicles that turn on the spot.
     pub torpedo: Option<Torpedo>,
+    /// With `[guidance]`: how the reference point's transit legs are planned round obstacles (see
+    /// [`route`]).
+    pub guidance: Option<GuidanceSpec>,
 }
 
 /// What a formation may ask of a vehicle that swims only forward, within a speed range, and turns on
@@ -140,6 +144,7 @@ impl<const D: usize> FormationLaw<D> {
             clearance,
             spec: spec.clone(),
             torpedo,
+            guidance: None,
         })
     }
 
@@ -252,8 +257,15 @@ pub struct Formation<const D: usize> {
 }
 
 impl<const D: usize> Formation<D> {
-    /// At the start, for AUVs at `q` (m) heading for `target` (m) when no waypoints are given.
-    pub fn new(law: &FormationLaw<D>, q: &[Vector<D>], target: Vector<D>, dt: f64) -> Result<Self> {
+    /// At the start, for AUVs at `q` (m) heading for `target` (m) when no waypoints are given, among
+    /// `obstacles` where they are (its transit legs planned round them with guidance).
+    pub fn new(
+        law: &FormationLaw<D>,
+        q: &[Vector<D>],
+        target: Vector<D>,
+        dt: f64,
+        obstacles: &[Obstacle<D>],
+    ) -> Result<Self> {
         let spec = &law.spec;
         spec.check_swarm(q.len())?;
         let centroid = q.iter().fold(Vector::ZERO, |a, &b| a + b) * (1.0 / q.len() as f64);
@@ -266,6 +278,18 @@ impl<const D: usize> Formation<D> {
             (None, Some(_)) => Vec::new(),
             (None, None) => vec![target],
         };
+        // The legs guidance plans: to each waypoint given (or the target), and to the survey's first line.
+        let mut legs: Vec<route::Leg<D>> = waypoints
+            .iter()
+            .enumerate()
+            .map(|(k, &to)| route::Leg {
+                to,
+                key: match spec.waypoints {
+                    Some(_) => format!("formation.waypoints[{k}]"),
+                    None => "target.position".into(),
+                },
+            })
+            .collect();
         // The tightest turn (m) the shape's slots can follow: the survey's and the corners'.
         let turn_radius = law.turn_radius(&offsets::<D>(
             spec.shape,
@@ -285,7 +309,19 @@ impl<const D: usize> Formation<D> {
             let pass = q.len().div_ceil(spec.layers) as f64 * spec.spacing;
             let lines = survey.lawnmower(pass, turn_radius, from, depth);
             pattern = lines.iter().flat_map(|v| v.0).collect();
+            legs.push(route::Leg {
+                to: lines[0],
+                key: "formation.survey.area".into(),
+            });
             waypoints.extend(lines);
+        }
+        if let Some(g) = &law.guidance {
+            let planned = route::route(law, g, start, &legs, q.len(), obstacles)?;
+            // The survey's lines after its first point are flown as they are.
+            waypoints = planned
+                .into_iter()
+                .chain(waypoints.into_iter().skip(legs.len()))
+                .collect();
         }
         if law.torpedo.is_some() {
             // Corners rounded so that the slots can follow them (the survey's turns already are).
@@ -297,6 +333,13 @@ impl<const D: usize> Formation<D> {
         let yaw = heading_to(start, waypoints[0]).unwrap_or(0.0);
         let final_yaw = match waypoints.len() {
             1 => yaw,
+            // A planned way may end on a short last piece past an obstacle's corner: the formation
+            // ends heading along the last piece at least a spacing long.
+            k if law.guidance.is_some() => (1..k)
+                .rev()
+                .find(|&j| (waypoints[j] - waypoints[j - 1]).norm() >= spec.spacing)
+                .and_then(|j| heading_to(waypoints[j - 1], waypoints[j]))
+                .unwrap_or(yaw),
             k => heading_to(waypoints[k - 2], waypoints[k - 1]).unwrap_or(yaw),
         };
         let mut f = Formation {
@@ -568,7 +611,13 @@ impl<const D: usize> Formation<D> {
             } else {
                 Vector::ZERO
             };
-            self.set_slot_velocities(v, 0.0, Vector::ZERO, spec.leader);
+            if law.guidance.is_some() {
+                // A planned way's last piece may be short: the frame turns on to the heading its AUVs'
+                // arrival is measured at (see `final_slots`).
+                let error = wrap(self.final_turn.s.atan2(self.final_turn.c) - self.yaw);
+                omega = (error / dt).clamp(-turn_rate, turn_rate);
+            }
+            self.set_slot_velocities(v, omega, Vector::ZERO, spec.leader);
         }
         self.yaw = wrap(self.yaw + omega * dt);
         self.turn = Turn::by(self.yaw);
@@ -616,6 +665,21 @@ impl<const D: usize> Formation<D> {
         let (_, o, (behind, ahead)) = self.fitting.as_ref().expect("laid out above");
         let (o, behind, ahead) = (o.as_slice(), *behind, *ahead);
         let margin = 0.5 * spacing + law.clearance;
+        if law.guidance.is_some() {
+            // A planned way bends: the shape is tried along it, on the reference point's track behind
+            // and its waypoints ahead, turned to the way's heading there.
+            let fits = |(at, turn): (Vector<D>, Turn)| {
+                o.iter().all(|&v| {
+                    let slot = at + turn.apply(v);
+                    obstacles.iter().all(|ob| ob.clearance(slot) >= margin)
+                })
+            };
+            return self
+                .along_track(behind, 0.5 * spacing)
+                .into_iter()
+                .all(fits)
+                && self.along_way(ahead, 0.5 * spacing).into_iter().all(fits);
+        }
         let mut forward = Vector::ZERO;
         (forward.0[0], forward.0[1]) = (self.turn.c, self.turn.s);
         let steps = ((behind + ahead) / (0.5 * spacing)).ceil() as usize;
@@ -627,6 +691,60 @@ impl<const D: usize> Formation<D> {
                 obstacles.iter().all(|ob| ob.clearance(slot) >= margin)
             })
         })
+    }
+
+    /// Points (m) on the reference point's track, every `every` m back to `reach` m behind it, each with
+    /// the track's heading there (the frame's where the track has not yet moved).
+    fn along_track(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
+        // Read back from the latest point only as far as `reach`.
+        let mut track = self
+            .report
+            .reference
+            .chunks_exact(D)
+            .rev()
+            .map(Vector::from_slice);
+        let mut out = vec![(self.reference, self.turn)];
+        let Some(mut at) = track.next() else {
+            return out;
+        };
+        let (mut walked, mut next, mut turn) = (0.0, every, self.turn);
+        for back in track {
+            let piece = (at - back).norm();
+            if let Some(yaw) = heading_to(back, at) {
+                turn = Turn::by(yaw);
+            }
+            while next <= walked + piece && next <= reach {
+                out.push((at + (back - at) * ((next - walked) / piece), turn));
+                next += every;
+            }
+            walked += piece;
+            at = back;
+            if walked > reach {
+                break;
+            }
+        }
+        out
+    }
+
+    /// Points (m) on the way ahead (to the next waypoints), every `every` m up to `reach` m, each with
+    /// the heading of its piece of the way.
+    fn along_way(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
+        let mut out = Vec::new();
+        let (mut from, mut walked, mut next) = (self.reference, 0.0, every);
+        for &to in &self.waypoints[self.next.min(self.waypoints.len())..] {
+            let piece = (to - from).norm();
+            let turn = heading_to(from, to).map_or(self.turn, Turn::by);
+            while next <= walked + piece && next <= reach {
+                out.push((from + (to - from) * ((next - walked) / piece), turn));
+                next += every;
+            }
+            walked += piece;
+            from = to;
+            if walked > reach {
+                break;
+            }
+        }
+        out
     }
 
     /// Every slot's velocity over ground (m/s): the frame's `velocity` and its turn at `omega` (rad/s);
