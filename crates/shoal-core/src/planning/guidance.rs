@@ -105,6 +105,9 @@ pub struct Guidance<const D: usize> {
     /// Per AUV with a goal of its own, whether it has come to its goal's region (or its goal's safe
     /// area), where the law steers it without the formation term.
     settling: Vec<bool>,
+    /// Per AUV, whether it was stalled outside its goal's safe area where others had arrived and is
+    /// let in (see [`Guidance::let_in`]): the law steers it without the formation term from then on.
+    let_in: Vec<bool>,
     range: f64,
     /// Steps between plans; 0: never again (no obstacle moves).
     replan_steps: u64,
@@ -222,6 +225,7 @@ impl<const D: usize> Guidance<D> {
             seen: vec![Seen::NONE; q.len()],
             own: homes.to_vec(),
             settling: vec![false; homes.len()],
+            let_in: vec![false; homes.len()],
             homes: homes.to_vec(),
             member,
             goal_region,
@@ -322,6 +326,19 @@ impl<const D: usize> Guidance<D> {
         &self.settling
     }
 
+    /// Lets `auvs` in where they are held outside their goal's safe area by the AUVs that have arrived
+    /// there (the formation's lattice, packed unevenly against the area's rim, holds them out with a
+    /// repulsion far above the attraction): from now on the law steers them without the formation term,
+    /// as it steers AUVs settling at goals of their own, so they press in toward the goal, the safety
+    /// filter keeps them apart from the others, and the AUVs that have arrived, whose formation term
+    /// still repels them from a newcomer nearer than the spacing, give way.
+    pub fn let_in(&mut self, auvs: &[usize]) {
+        for &i in auvs {
+            self.let_in[i] = true;
+            self.settling[i] = true;
+        }
+    }
+
     /// How far (m) AUV i at `q` still has to go along its way: T at its cell plus the straight distance
     /// from its region's centre to its own goal, or the straight distance within its region or near its
     /// goal; None where its plan says nothing.
@@ -408,9 +425,11 @@ impl<const D: usize> Guidance<D> {
         });
         let shared = self.regions.len() == 1 && self.homes.iter().all(|&h| h == self.homes[0]);
         if !shared {
+            let let_in = &self.let_in;
             parallel::for_each_mut(&mut self.settling, 256, |i, settling| {
                 let region = &regions[member[i] as usize];
-                *settling = (q[i] - homes[i]).norm_squared() <= near_home
+                *settling = let_in[i]
+                    || (q[i] - homes[i]).norm_squared() <= near_home
                     || (q[i] - region.centre).norm() <= region.spread;
             });
         }

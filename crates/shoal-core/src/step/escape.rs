@@ -120,11 +120,14 @@ fn diagnose<const D: usize>(
             "none: without [guidance] no way round is planned".into(),
             false,
         ),
+        (Some(g), _) if near_goal && arrived_there > 0 => {
+            g.let_in(auvs);
+            (
+                "let in without the formation term: the AUVs that have arrived give way".into(),
+                true,
+            )
+        }
         (Some(_), None) => ("none: no passage to close".into(), false),
-        (Some(_), Some(_)) if near_goal && arrived_there > 0 => (
-            "none: the AUVs that have arrived hold the room".into(),
-            false,
-        ),
         (Some(g), Some(p)) => close(g, &s.obstacles, (&s.q, &s.p), auvs, lead, p),
     };
     (cause, recovery, recovered)
