@@ -108,6 +108,8 @@ pub struct Guidance<const D: usize> {
     /// Per AUV, whether it was stalled outside its goal's safe area where others had arrived and is
     /// let in (see [`Guidance::let_in`]): the law steers it without the formation term from then on.
     let_in: Vec<bool>,
+    /// Once an AUV has been let in: per AUV, whether it has been within its goal's safe area since.
+    been_in: Option<Vec<bool>>,
     range: f64,
     /// Steps between plans; 0: never again (no obstacle moves).
     replan_steps: u64,
@@ -226,6 +228,7 @@ impl<const D: usize> Guidance<D> {
             own: homes.to_vec(),
             settling: vec![false; homes.len()],
             let_in: vec![false; homes.len()],
+            been_in: None,
             homes: homes.to_vec(),
             member,
             goal_region,
@@ -332,11 +335,41 @@ impl<const D: usize> Guidance<D> {
     /// as it steers AUVs settling at goals of their own, so they press in toward the goal, the safety
     /// filter keeps them apart from the others, and the AUVs that have arrived, whose formation term
     /// still repels them from a newcomer nearer than the spacing, give way.
-    pub fn let_in(&mut self, auvs: &[usize]) {
+    /// An AUV that had arrived and is pushed out again by one let in is let in at once, so that making
+    /// room does not wait a stall's window for every AUV it moves. `q` (m): where the AUVs are.
+    pub fn let_in(&mut self, auvs: &[usize], q: &[Vector<D>]) {
         for &i in auvs {
             self.let_in[i] = true;
             self.settling[i] = true;
         }
+        if self.been_in.is_none() {
+            self.been_in = Some(self.inside(q).collect());
+        }
+    }
+
+    /// Per AUV, whether it is within its goal's safe area.
+    fn inside<'a>(&'a self, q: &'a [Vector<D>]) -> impl Iterator<Item = bool> + 'a {
+        let near_home = self.safe_radius * self.safe_radius;
+        q.iter()
+            .zip(&self.homes)
+            .map(move |(&qi, &h)| (qi - h).norm_squared() <= near_home)
+    }
+
+    /// Once AUVs are let in, lets in those pushed out of their goal's safe area after they had arrived.
+    fn let_in_pushed_out(&mut self, q: &[Vector<D>]) {
+        let Some(mut been_in) = self.been_in.take() else {
+            return;
+        };
+        let inside: Vec<bool> = self.inside(q).collect();
+        for (i, inside) in inside.into_iter().enumerate() {
+            if inside {
+                been_in[i] = true;
+            } else if been_in[i] {
+                self.let_in[i] = true;
+                self.settling[i] = true;
+            }
+        }
+        self.been_in = Some(been_in);
     }
 
     /// How far (m) AUV i at `q` still has to go along its way: T at its cell plus the straight distance
@@ -370,6 +403,7 @@ impl<const D: usize> Guidance<D> {
             }
             self.seen.fill(Seen::NONE);
         }
+        self.let_in_pushed_out(q);
         self.update_goals(q, Some(neighbours), Some(p));
     }
 

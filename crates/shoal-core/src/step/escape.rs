@@ -121,7 +121,7 @@ fn diagnose<const D: usize>(
             false,
         ),
         (Some(g), _) if near_goal && arrived_there > 0 => {
-            g.let_in(auvs);
+            g.let_in(auvs, &s.q);
             (
                 "let in without the formation term: the AUVs that have arrived give way".into(),
                 true,
