@@ -170,3 +170,25 @@ def test_auvs_that_come_in_out_of_order_take_their_own_goals_through_the_others(
             "integrator": {"duration": 200.0, "record_every": 200}}
     m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
     assert m["outcome"] == "success" and m["collisions"] == 0
+
+
+def _full(recover: bool) -> shoal.Scenario:
+    """19 AUVs on the formation's hexagonal lattice fill a safe area of 15 m round the target; a 20th
+    comes from 24 m: the lattice's repulsion (3–5 m/s² within the spacing) holds it out against the
+    attraction, though the area holds 27 AUVs by area."""
+    ring = [[r * math.cos(k * math.pi / 3 + a), r * math.sin(k * math.pi / 3 + a)]
+            for r, a in ((7.0, 0.0), (14.0, 0.0), (12.12, math.pi / 6)) for k in range(6)]
+    data = {"name": "full", "target": {"position": [0.0, 0.0], "safe_radius": 15.0},
+            "agents": {"positions": [[0.0, 0.0]] + ring + [[0.0, -24.0]]}, "safety": {"filter": {}},
+            "guidance": {}, "stall": {"recover": recover}, "integrator": {"duration": 150.0, "record_every": 500}}
+    return shoal.Scenario.from_dict(data)
+
+
+def test_an_auv_held_outside_a_full_safe_area_is_let_in_by_those_that_have_arrived():
+    held = shoal.simulate(_full(recover=False)).metrics
+    assert held["outcome"] == "stalled" and held["stalled"] == [19]
+    assert "no room left" in held["stall_events"][0]["cause"]
+    m = shoal.simulate(_full(recover=True)).metrics
+    assert m["outcome"] == "success" and m["collisions"] == 0 and m["arrived"] == 20
+    let_in = [e for e in m["stall_events"] if e["recovery"].startswith("let in")]
+    assert [e["auvs"] for e in let_in] == [[19]] and let_in[0]["ended_s"] is not None

@@ -1,7 +1,9 @@
 //! escape: after the commands it watches, the escape from local minima (see [`crate::escape`]), whose
 //! sub-goals steer the law from the next decision on, and the watch for stalls (see [`crate::stall`]):
 //! a stall is recorded with its likely cause and, with guidance, recovered from by planning again with
-//! the passage it is held at closed. It steers the law only: with commands given from outside it waits.
+//! the passage it is held at closed, or, held outside a safe area where others have arrived, by letting
+//! its AUVs in (see [`Guidance::let_in`]). It steers the law only: with commands given from outside it
+//! waits.
 
 use super::{Percepts, Work};
 use crate::metrics::Metrics;
