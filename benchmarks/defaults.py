@@ -75,12 +75,13 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=200, help="worlds in all, spread over sizes and dimensions")
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
     parser.add_argument("--dims", type=int, nargs="+", default=[2, 3])
-    parser.add_argument("--json", help="write one JSON line per world here")
+    parser.add_argument("--json", help="write one JSON line per world here, as each is flown")
     parser.add_argument("--filter", action="store_true", help="add [safety.filter] to every world")
     args = parser.parse_args()
     rows = []
     started = time.perf_counter()
     kinds = [(n, d) for n in args.sizes for d in args.dims]
+    out = open(args.json, "w", encoding="utf-8") if args.json else None  # a line per world as it is flown
     for k in range(args.worlds):
         n, dim = kinds[k % len(kinds)]
         data = world(k, n, dim)
@@ -94,6 +95,9 @@ def main() -> None:
                "last_arrival_s": m["last_arrival_s"], "duration_s": scenario.integrator.duration,
                "distance_m": float(np.linalg.norm(np.subtract(data["target"]["position"], data["agents"]["grid"]["origin"])))}
         rows.append(row)
+        if out:
+            out.write(json.dumps(row) + "\n")
+            out.flush()
         if not row["success"]:
             why = (f"{n - m['arrived']} of {n} not arrived" if m["arrived"] < n else "") + \
                   (f"{', ' if m['arrived'] < n else ''}{m['collisions']} collisions" if m["collisions"] else "")
@@ -115,10 +119,8 @@ def main() -> None:
         clear = min((r["min_clearance_m"] for r in rs if r["min_clearance_m"] is not None), default=math.nan)
         print(f"{dim:>4} {n:>5} {len(rs):>7} {100 * ok / len(rs):>7.0f}% {late:>12} {hit:>9} {ratio:>24.2f} "
               f"{sep:>19.2f} {clear:>18.2f}")
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            for r in rows:
-                f.write(json.dumps(r) + "\n")
+    if out:
+        out.close()
 
 
 if __name__ == "__main__":
