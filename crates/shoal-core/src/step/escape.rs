@@ -99,6 +99,18 @@ fn diagnose<const D: usize>(
         .filter(|&j| s.goals[j] == home && (s.q[j] - home).norm() <= w.safe_radius)
         .count();
     let near_goal = (s.q[lead] - home).norm() <= w.safe_radius + 2.0 * w.sensing_range();
+    // With goals of their own: the AUVs within the interaction range of the lead that have arrived at
+    // theirs. Settled there without the formation term, they hold still, and the lead's formation term
+    // binds it to them, in a hole of their lattice, as firmly as the lattice holds a formation.
+    let own_goals = s.goals.iter().any(|&g| g != home);
+    let settled_round = (0..s.q.len())
+        .filter(|&j| {
+            own_goals
+                && j != lead
+                && (s.q[j] - s.q[lead]).norm() <= w.sensing_range()
+                && (s.q[j] - s.goals[j]).norm() <= w.safe_radius
+        })
+        .count();
     let cause = match &passage {
         Some(p) if !(near_goal && arrived_there > 0) => match p.describe() {
             Some(d) if p.sides.1.is_some() => format!("in front of {d}"),
@@ -109,6 +121,12 @@ fn diagnose<const D: usize>(
             "outside the safe area of its goal, {:.1} m away, where {arrived_there} AUVs have \
              arrived: no room left",
             (s.q[lead] - home).norm()
+        ),
+        _ if settled_round > 0 => format!(
+            "held among {settled_round} AUVs that have arrived at their own goals ({} stalled \
+             together), no obstacle within {:.0} m of its way",
+            auvs.len(),
+            crate::planning::passage::OPEN
         ),
         _ => format!(
             "held by the other AUVs ({} stalled together), no obstacle within {:.0} m of its way",
@@ -126,6 +144,13 @@ fn diagnose<const D: usize>(
             g.let_in(auvs, &s.q);
             (
                 "let in without the formation term: the AUVs that have arrived give way".into(),
+                true,
+            )
+        }
+        (Some(g), None) if settled_round > 0 => {
+            g.let_in(auvs, &s.q);
+            (
+                "let through without the formation term: the filter keeps it apart from them".into(),
                 true,
             )
         }
