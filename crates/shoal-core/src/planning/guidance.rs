@@ -105,8 +105,9 @@ pub struct Guidance<const D: usize> {
     /// Per AUV with a goal of its own, whether it has come to its goal's region (or its goal's safe
     /// area), where the law steers it without the formation term.
     settling: Vec<bool>,
-    /// Per AUV, whether it was stalled outside its goal's safe area where others had arrived and is
-    /// let in (see [`Guidance::let_in`]): the law steers it without the formation term from then on.
+    /// Per AUV, whether it was stalled where AUVs that have arrived hold it (outside its goal's full
+    /// safe area, or among AUVs settled at goals of their own) and is let in (see
+    /// [`Guidance::let_in`]): the law steers it without the formation term from then on.
     let_in: Vec<bool>,
     /// Once an AUV has been let in: per AUV, whether it has been within its goal's safe area since.
     been_in: Option<Vec<bool>>,

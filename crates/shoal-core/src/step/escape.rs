@@ -150,7 +150,8 @@ fn diagnose<const D: usize>(
         (Some(g), None) if settled_round > 0 => {
             g.let_in(auvs, &s.q);
             (
-                "let through without the formation term: the filter keeps it apart from them".into(),
+                "let through without the formation term: the filter keeps it apart from them"
+                    .into(),
                 true,
             )
         }
