@@ -1,7 +1,9 @@
 //! escape: after the commands it watches, the escape from local minima (see [`crate::escape`]), whose
 //! sub-goals steer the law from the next decision on, and the watch for stalls (see [`crate::stall`]):
 //! a stall is recorded with its likely cause and, with guidance, recovered from by planning again with
-//! the passage it is held at closed. It steers the law only: with commands given from outside it waits.
+//! the passage it is held at closed, or, held outside a safe area where others have arrived, by letting
+//! its AUVs in (see [`Guidance::let_in`]). It steers the law only: with commands given from outside it
+//! waits.
 
 use super::{Percepts, Work};
 use crate::metrics::Metrics;
@@ -97,6 +99,18 @@ fn diagnose<const D: usize>(
         .filter(|&j| s.goals[j] == home && (s.q[j] - home).norm() <= w.safe_radius)
         .count();
     let near_goal = (s.q[lead] - home).norm() <= w.safe_radius + 2.0 * w.sensing_range();
+    // With goals of their own: the AUVs within the interaction range of the lead that have arrived at
+    // theirs. Settled there without the formation term, they hold still, and the lead's formation term
+    // binds it to them, in a hole of their lattice, as firmly as the lattice holds a formation.
+    let own_goals = s.goals.iter().any(|&g| g != home);
+    let settled_round = (0..s.q.len())
+        .filter(|&j| {
+            own_goals
+                && j != lead
+                && (s.q[j] - s.q[lead]).norm() <= w.sensing_range()
+                && (s.q[j] - s.goals[j]).norm() <= w.safe_radius
+        })
+        .count();
     let cause = match &passage {
         Some(p) if !(near_goal && arrived_there > 0) => match p.describe() {
             Some(d) if p.sides.1.is_some() => format!("in front of {d}"),
@@ -107,6 +121,12 @@ fn diagnose<const D: usize>(
             "outside the safe area of its goal, {:.1} m away, where {arrived_there} AUVs have \
              arrived: no room left",
             (s.q[lead] - home).norm()
+        ),
+        _ if settled_round > 0 => format!(
+            "held among {settled_round} AUVs that have arrived at their own goals ({} stalled \
+             together), no obstacle within {:.0} m of its way",
+            auvs.len(),
+            crate::planning::passage::OPEN
         ),
         _ => format!(
             "held by the other AUVs ({} stalled together), no obstacle within {:.0} m of its way",
@@ -120,11 +140,22 @@ fn diagnose<const D: usize>(
             "none: without [guidance] no way round is planned".into(),
             false,
         ),
+        (Some(g), _) if near_goal && arrived_there > 0 => {
+            g.let_in(auvs, &s.q);
+            (
+                "let in without the formation term: the AUVs that have arrived give way".into(),
+                true,
+            )
+        }
+        (Some(g), None) if settled_round > 0 => {
+            g.let_in(auvs, &s.q);
+            (
+                "let through without the formation term: the filter keeps it apart from them"
+                    .into(),
+                true,
+            )
+        }
         (Some(_), None) => ("none: no passage to close".into(), false),
-        (Some(_), Some(_)) if near_goal && arrived_there > 0 => (
-            "none: the AUVs that have arrived hold the room".into(),
-            false,
-        ),
         (Some(g), Some(p)) => close(g, &s.obstacles, (&s.q, &s.p), auvs, lead, p),
     };
     (cause, recovery, recovered)
