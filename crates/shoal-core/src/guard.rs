@@ -57,8 +57,12 @@ pub fn check<const D: usize>(
     step: u64,
     dt: f64,
 ) -> Option<Divergence> {
-    // The sound state, checked in one pass that the compiler vectorises (a NaN fails `<=` too).
-    let sound = |v: &[Vector<D>]| v.iter().all(|x| x.0.iter().all(|c| c.abs() <= STATE_LIMIT));
+    // The sound state, checked in one pass without a branch per value, which the compiler vectorises
+    // (a NaN fails `<=` too).
+    let sound = |v: &[Vector<D>]| {
+        v.iter()
+            .fold(true, |ok, x| x.0.iter().fold(ok, |ok, c| ok & (c.abs() <= STATE_LIMIT)))
+    };
     if sound(q) && sound(p) && sound(u) {
         return None;
     }

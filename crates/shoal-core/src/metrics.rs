@@ -58,6 +58,10 @@ pub struct AgentRecord {
     clearance_now: f64,
     /// The obstacle and clearance (m) of a collision that starts at this step.
     onset: Option<(u32, f64)>,
+    /// How far (m) the AUV may be from `far_from` (its first D coordinates, m) with every obstacle
+    /// still far from it (see [`Metrics::observe_state`]); −∞ when not known.
+    far: f64,
+    far_from: [f64; 3],
 }
 
 impl Default for AgentRecord {
@@ -76,6 +80,8 @@ impl Default for AgentRecord {
             touching: false,
             clearance_now: f64::INFINITY,
             onset: None,
+            far: f64::NEG_INFINITY,
+            far_from: [0.0; 3],
         }
     }
 }
@@ -265,6 +271,8 @@ impl Metrics {
         let touch = clearance - TOLERANCE;
         let exact = self.frame_next;
         let moving = world.has_moving_obstacles();
+        // Fixed discs or spheres that are every AUV's near obstacles wherever it is: see `far` below.
+        let remembers = !moving && world.obstacles.near_everywhere();
         self.clearances_at = if exact { t } else { f64::NAN };
         parallel::for_each_mut(&mut self.agents, 256, |i, record| {
             let qi = q[i];
@@ -279,7 +287,28 @@ impl Metrics {
             let mut lower = f64::INFINITY;
             // With a frame to record: the smallest clearance now.
             let mut now = f64::INFINITY;
-            for &k in world.obstacles.near(qi) {
+            let near = world.obstacles.near(qi);
+            // An obstacle is far when it takes the first `continue` below: it neither lowers the
+            // smallest clearance nor touches, and leaves `lower` at `least`, which only such a lowering
+            // changes. While every obstacle is far, each stays so until the AUV has moved (from where
+            // it was then) by the least of their centre distances less `reach` (with room for
+            // rounding): `record.far`. Within that, the search below would find what it found then.
+            let at = &record.far_from[..D];
+            let remembers = remembers && !near.is_empty();
+            let far = remembers
+                && (qi - Vector(std::array::from_fn(|a| at[a]))).norm() < record.far;
+            // With no obstacle far known: −∞, and the search below finds it.
+            let mut margin = if remembers && !far {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+            if far {
+                lower = record.min_clearance.max(clearance);
+                // The frame's measure finds the clearance now itself (NaN: not taken here).
+                now = f64::NAN;
+            }
+            for &k in if far { &[][..] } else { near } {
                 let obstacle = &obstacles[k as usize];
                 let moved = match step {
                     Some((dt, ..)) if moving => obstacle.velocity.norm() * dt,
@@ -293,6 +322,9 @@ impl Metrics {
                     let d2 = (qi - centre).norm_squared();
                     if reach > 0.0 && d2 >= reach * reach {
                         lower = lower.min(least - moved);
+                        let d = d2.sqrt();
+                        let rounding = 1e-12 * (d + reach + largest(qi) + largest(centre));
+                        margin = margin.min(d - reach - rounding - SKIP_MARGIN);
                         // Nor does it lower the clearance now unless it is nearer than R plus that
                         // (with room for rounding).
                         let reach_now = now + radius;
@@ -305,6 +337,7 @@ impl Metrics {
                 } else {
                     lower = f64::NEG_INFINITY;
                 }
+                margin = f64::NEG_INFINITY;
                 let c = obstacle.clearance(qi);
                 now = now.min(c);
                 lower = lower.min(c - moved);
@@ -318,6 +351,10 @@ impl Metrics {
                 }
             }
             record.clearance_now = now;
+            if !far {
+                record.far = margin;
+                record.far_from[..D].copy_from_slice(&qi.0);
+            }
             let touching = closest_touch.is_some();
             // Without a required clearance (touch = −∞) nothing on the way can touch: no search.
             if let Some((dt, .., from)) = step.filter(|_| touch > f64::NEG_INFINITY) {
@@ -328,7 +365,7 @@ impl Metrics {
                 let way = (qi - from[i]).norm();
                 let clear = lower - way > touch + SKIP_MARGIN
                     && way <= sweep_spacing(touch)
-                    && world.obstacles.near(from[i]) == world.obstacles.near(qi);
+                    && same(world.obstacles.near(from[i]), near);
                 let swept = if clear {
                     None
                 } else {
@@ -535,29 +572,32 @@ impl Metrics {
     ) {
         let separation = world.safety.as_ref().map_or(0.0, |s| s.separation);
         let mut min_clearance = f64::INFINITY;
-        if self.clearances_at == t {
-            // Taken by the state's measure, over the same obstacles.
+        let taken = self.clearances_at == t;
+        if taken {
+            // Taken by the state's measure, over the same obstacles, except where it knew every
+            // obstacle far (NaN): those AUVs are searched below.
             min_clearance = self
                 .agents
                 .iter()
                 .map(|a| a.clearance_now)
+                .filter(|c| !c.is_nan())
                 .fold(min_clearance, f64::min);
-        } else {
-            for &qi in q {
-                for &k in world.obstacles.near(qi) {
-                    let obstacle = &obstacles[k as usize];
-                    // A disc whose centre is farther than R plus the smallest clearance so far (with room
-                    // for rounding) cannot lower it: its root is not taken.
-                    if let Some((centre, radius)) = obstacle.shape.round() {
-                        let reach = min_clearance + radius;
-                        if reach > 0.0
-                            && (qi - centre).norm_squared() > reach * reach * (1.0 + 1e-9)
-                        {
-                            continue;
-                        }
+        }
+        for (i, &qi) in q.iter().enumerate() {
+            if taken && !self.agents[i].clearance_now.is_nan() {
+                continue;
+            }
+            for &k in world.obstacles.near(qi) {
+                let obstacle = &obstacles[k as usize];
+                // A disc whose centre is farther than R plus the smallest clearance so far (with room
+                // for rounding) cannot lower it: its root is not taken.
+                if let Some((centre, radius)) = obstacle.shape.round() {
+                    let reach = min_clearance + radius;
+                    if reach > 0.0 && (qi - centre).norm_squared() > reach * reach * (1.0 + 1e-9) {
+                        continue;
                     }
-                    min_clearance = min_clearance.min(obstacle.clearance(qi));
                 }
+                min_clearance = min_clearance.min(obstacle.clearance(qi));
             }
         }
         let n = q.len();
@@ -630,6 +670,16 @@ impl Metrics {
             self.series.navigation_error.push(navigation.mean_error());
         }
     }
+}
+
+/// The largest magnitude of a coordinate of `v`.
+fn largest<const D: usize>(v: Vector<D>) -> f64 {
+    v.0.iter().fold(0.0, |m, c| m.max(c.abs()))
+}
+
+/// Whether two lists of obstacles are the same: at once when they are one slice.
+fn same(a: &[u32], b: &[u32]) -> bool {
+    std::ptr::eq(a, b) || a == b
 }
 
 /// The smallest squared distance (m²) from the origin of the segment from `a` to `b` (m).

@@ -497,6 +497,11 @@ impl<const D: usize> VerletLists<D> {
             }
             pairs
         };
+        if !parallel::is_parallel(n) {
+            // One part, without the parts' vectors: a small swarm allocates nothing per step.
+            out.pairs = keep(0, &mut out.ids, values, &mut out.lens, &mut out.nearest);
+            return;
+        }
         let parts: Vec<_> = candidates
             .chunks_mut(&mut out.ids, CHUNK)
             .into_iter()

@@ -117,6 +117,12 @@ impl ObstacleIndex {
     }
 
     /// Obstacles that may act at `q`, in increasing index order.
+    /// Whether [`Self::candidates`] is every obstacle wherever it is asked (few obstacles, no index).
+    #[inline]
+    pub fn is_everywhere(&self) -> bool {
+        self.cell == 0.0
+    }
+
     #[inline]
     pub fn candidates<const D: usize>(&self, q: Vector<D>) -> &[u32] {
         if self.cell == 0.0 {

@@ -39,6 +39,12 @@ impl<const D: usize> Obstacles<D> {
         self.moving
     }
 
+    /// Whether [`Self::near`] is every obstacle wherever it is asked (there are few of them).
+    #[inline]
+    pub fn near_everywhere(&self) -> bool {
+        self.index.is_everywhere()
+    }
+
     /// Indices of the obstacles that may act at `q` (all of them when there are few), increasing.
     #[inline]
     pub fn near(&self, q: Vector<D>) -> &[u32] {
