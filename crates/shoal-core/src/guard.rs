@@ -60,8 +60,9 @@ pub fn check<const D: usize>(
     // The sound state, checked in one pass without a branch per value, which the compiler vectorises
     // (a NaN fails `<=` too).
     let sound = |v: &[Vector<D>]| {
-        v.iter()
-            .fold(true, |ok, x| x.0.iter().fold(ok, |ok, c| ok & (c.abs() <= STATE_LIMIT)))
+        v.iter().fold(true, |ok, x| {
+            x.0.iter().fold(ok, |ok, c| ok & (c.abs() <= STATE_LIMIT))
+        })
     };
     if sound(q) && sound(p) && sound(u) {
         return None;

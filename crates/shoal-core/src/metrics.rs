@@ -272,7 +272,8 @@ impl Metrics {
         let exact = self.frame_next;
         let moving = world.has_moving_obstacles();
         // Fixed discs or spheres that are every AUV's near obstacles wherever it is: see `far` below.
-        let remembers = !moving && world.obstacles.near_everywhere();
+        let everywhere = world.obstacles.near_everywhere();
+        let remembers = !moving && everywhere;
         self.clearances_at = if exact { t } else { f64::NAN };
         parallel::for_each_mut(&mut self.agents, 256, |i, record| {
             let qi = q[i];
@@ -295,8 +296,8 @@ impl Metrics {
             // rounding): `record.far`. Within that, the search below would find what it found then.
             let at = &record.far_from[..D];
             let remembers = remembers && !near.is_empty();
-            let far = remembers
-                && (qi - Vector(std::array::from_fn(|a| at[a]))).norm() < record.far;
+            let far =
+                remembers && (qi - Vector(std::array::from_fn(|a| at[a]))).norm() < record.far;
             // With no obstacle far known: −∞, and the search below finds it.
             let mut margin = if remembers && !far {
                 f64::INFINITY
@@ -365,7 +366,7 @@ impl Metrics {
                 let way = (qi - from[i]).norm();
                 let clear = lower - way > touch + SKIP_MARGIN
                     && way <= sweep_spacing(touch)
-                    && same(world.obstacles.near(from[i]), near);
+                    && (everywhere || same(world.obstacles.near(from[i]), near));
                 let swept = if clear {
                     None
                 } else {

@@ -3,6 +3,7 @@
 use super::term::{CompiledTerm, TermSpec};
 use super::Agent;
 use crate::error::{Result, Table};
+use crate::neighbors::Neighbours;
 use crate::obstacles::ObstacleModel;
 use crate::potentials::{PairAction, SigmaNorm};
 use crate::vector::Vector;
@@ -89,7 +90,7 @@ pub struct CompiledFormation {
 
 /// One neighbour pair's part of the formation term, `a_ij` and `φ_α(‖q_j − q_i‖_σ) n_ij`.
 #[derive(Clone, Copy, Debug, Default)]
-struct PairPart<const D: usize> {
+pub(crate) struct PairPart<const D: usize> {
     a: f64,
     gradient: Vector<D>,
 }
@@ -144,6 +145,51 @@ impl CompiledFormation {
     ) -> Vector<D> {
         let neighbours = ids.iter().map(|&j| (q[j as usize], p[j as usize]));
         self.sum(q[i], p[i], neighbours)
+    }
+}
+
+impl CompiledFormation {
+    /// u_i^α of every agent of a swarm at positions `q` (m) and velocities `p` (m/s) with neighbour
+    /// lists `lists` (sorted, symmetric), into `values`, in one pass over the agents: each pair's part
+    /// is computed once, at (i, j) with j > i, kept in `parts` (one per storage slot) and taken,
+    /// negated (see [`Self::pair`]), at (j, i). Each agent sums in its list's order: the same bits as
+    /// [`Self::value_of`] for every agent, at about half the pairs' work.
+    pub(crate) fn values_pairwise<const D: usize>(
+        &self,
+        q: &[Vector<D>],
+        p: &[Vector<D>],
+        lists: &Neighbours,
+        values: &mut Vec<Vector<D>>,
+        parts: &mut Vec<PairPart<D>>,
+    ) {
+        values.clear();
+        parts.clear();
+        parts.resize(lists.slots(), PairPart::default());
+        for (i, (&qi, &pi)) in q.iter().zip(p).enumerate() {
+            let base = lists.slot(i);
+            let (mut gradient, mut consensus) = (Vector::ZERO, Vector::ZERO);
+            for (k, &j) in lists.of(i).iter().enumerate() {
+                let j = j as usize;
+                // The part of (j, i), at i's place in j's list, which came first.
+                let earlier = (j < i)
+                    .then(|| lists.of(j).binary_search(&(i as u32)).ok())
+                    .flatten();
+                let part = match earlier {
+                    Some(place) => {
+                        let part = parts[lists.slot(j) + place];
+                        PairPart {
+                            a: part.a,
+                            gradient: -part.gradient,
+                        }
+                    }
+                    None => self.pair(q[j] - qi),
+                };
+                parts[base + k] = part;
+                gradient += part.gradient;
+                consensus += (p[j] - pi) * part.a;
+            }
+            values.push(gradient * self.c1 + consensus * self.c2);
+        }
     }
 }
 

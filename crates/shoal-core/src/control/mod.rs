@@ -32,6 +32,7 @@ use crate::current::Current;
 use crate::error::{Error, Result};
 use crate::neighbors::{Neighbours, VerletLists};
 use crate::obstacles::{Obstacle, ObstacleModel};
+use crate::parallel;
 use crate::vector::Vector;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -252,6 +253,8 @@ impl<'a, const D: usize> Agent<'a, D> {
 #[derive(Clone, Debug, Default)]
 pub struct Scratch<const D: usize> {
     formation: Vec<Vector<D>>,
+    /// The formation's pair parts, one per storage slot of the lists (a small swarm's search).
+    parts: Vec<formation::PairPart<D>>,
 }
 
 impl<const D: usize> Scratch<D> {
@@ -485,6 +488,12 @@ impl<const D: usize> Law<D> {
         scratch: &mut Scratch<D>,
     ) -> bool {
         match self.shared_formation() {
+            // A small swarm on one thread: each pair's part once, after the search.
+            Some(f) if !parallel::is_parallel(q.len()) => {
+                search.update(q, range, neighbours);
+                f.values_pairwise(q, p, neighbours, &mut scratch.formation, &mut scratch.parts);
+                true
+            }
             Some(f) => {
                 search.update_with(q, range, neighbours, &mut scratch.formation, |i, ids| {
                     f.value_of(q, p, i, ids)
