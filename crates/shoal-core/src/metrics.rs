@@ -54,8 +54,10 @@ pub struct AgentRecord {
     pub filter_all_relaxed: u64,
     /// Whether the AUV is closer than the required clearance to some obstacle now.
     touching: bool,
-    /// Its smallest clearance (m) at the state measured last, when [`Metrics::frame_next`] asked for it.
+    /// Its smallest clearance (m) at the state measured last, when [`Metrics::frame_next`] asked for it;
+    /// NaN where every obstacle was known far, with no smaller clearance than `clearance_floor` (m).
     clearance_now: f64,
+    clearance_floor: f64,
     /// The obstacle and clearance (m) of a collision that starts at this step.
     onset: Option<(u32, f64)>,
     /// How far (m) the AUV may be from `far_from` (its first D coordinates, m) with every obstacle
@@ -79,6 +81,7 @@ impl Default for AgentRecord {
             filter_all_relaxed: 0,
             touching: false,
             clearance_now: f64::INFINITY,
+            clearance_floor: f64::NEG_INFINITY,
             onset: None,
             far: f64::NEG_INFINITY,
             far_from: [0.0; 3],
@@ -296,8 +299,8 @@ impl Metrics {
             // rounding): `record.far`. Within that, the search below would find what it found then.
             let at = &record.far_from[..D];
             let remembers = remembers && !near.is_empty();
-            let far =
-                remembers && (qi - Vector(std::array::from_fn(|a| at[a]))).norm() < record.far;
+            let away = (qi - Vector(std::array::from_fn(|a| at[a]))).norm();
+            let far = remembers && away < record.far;
             // With no obstacle far known: −∞, and the search below finds it.
             let mut margin = if remembers && !far {
                 f64::INFINITY
@@ -306,8 +309,10 @@ impl Metrics {
             };
             if far {
                 lower = record.min_clearance.max(clearance);
-                // The frame's measure finds the clearance now itself (NaN: not taken here).
+                // The frame's measure finds the clearance now itself (NaN: not taken here) where it
+                // may be less than each obstacle's distance then, less the way since.
                 now = f64::NAN;
+                record.clearance_floor = lower + record.far - away;
             }
             for &k in if far { &[][..] } else { near } {
                 let obstacle = &obstacles[k as usize];
@@ -585,7 +590,8 @@ impl Metrics {
                 .fold(min_clearance, f64::min);
         }
         for (i, &qi) in q.iter().enumerate() {
-            if taken && !self.agents[i].clearance_now.is_nan() {
+            let agent = &self.agents[i];
+            if taken && !(agent.clearance_now.is_nan() && agent.clearance_floor < min_clearance) {
                 continue;
             }
             for &k in world.obstacles.near(qi) {
