@@ -299,14 +299,14 @@ impl Metrics {
             // rounding): `record.far`. Within that, the search below would find what it found then.
             let at = &record.far_from[..D];
             let remembers = remembers && !near.is_empty();
-            let away = (qi - Vector(std::array::from_fn(|a| at[a]))).norm();
-            let far = remembers && away < record.far;
-            // With no obstacle far known: −∞, and the search below finds it.
-            let mut margin = if remembers && !far {
-                f64::INFINITY
+            let away = if remembers {
+                (qi - Vector(std::array::from_fn(|a| at[a]))).norm()
             } else {
-                f64::NEG_INFINITY
+                f64::INFINITY
             };
+            let far = away < record.far;
+            // What the search below finds for `record.far`: −∞ once an obstacle is not far.
+            let mut margin = f64::INFINITY;
             if far {
                 lower = record.min_clearance.max(clearance);
                 // The frame's measure finds the clearance now itself (NaN: not taken here) where it
@@ -328,9 +328,11 @@ impl Metrics {
                     let d2 = (qi - centre).norm_squared();
                     if reach > 0.0 && d2 >= reach * reach {
                         lower = lower.min(least - moved);
-                        let d = d2.sqrt();
-                        let rounding = 1e-12 * (d + reach + largest(qi) + largest(centre));
-                        margin = margin.min(d - reach - rounding - SKIP_MARGIN);
+                        if remembers {
+                            let d = d2.sqrt();
+                            let rounding = 1e-12 * (d + reach + largest(qi) + largest(centre));
+                            margin = margin.min(d - reach - rounding - SKIP_MARGIN);
+                        }
                         // Nor does it lower the clearance now unless it is nearer than R plus that
                         // (with room for rounding).
                         let reach_now = now + radius;
@@ -357,7 +359,7 @@ impl Metrics {
                 }
             }
             record.clearance_now = now;
-            if !far {
+            if remembers && !far {
                 record.far = margin;
                 record.far_from[..D].copy_from_slice(&qi.0);
             }
