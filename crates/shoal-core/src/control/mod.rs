@@ -601,6 +601,44 @@ mod tests {
         skipped
     }
 
+    /// The formation term's values from a swarm's search, each pair's part once (a small swarm) or per
+    /// agent in the search's pass (a large one), are each agent's own sum, bit for bit.
+    #[test]
+    fn formation_values_of_a_search_are_each_agents_own_sum() {
+        let terms: Vec<Term> = serde_json::from_str(
+            r#"[{"type": "formation", "c1_alpha": 0.5, "c2_alpha": 1.4, "epsilon": 0.1, "d": 7,
+                 "r": 8.4, "h": 0.2, "a": 5, "b": 5}]"#,
+        )
+        .unwrap();
+        let law = Law::new(terms, Vector([0.0, 0.0]), &[]).unwrap();
+        for n in [12, 700] {
+            // A jittered lattice at about the spacing, so that lists are long and change in length.
+            let side = (n as f64).sqrt().ceil() as usize;
+            let draw = |k: usize, axis: u64| crate::random::uniform(3, k as u64, axis, 0, 0) - 0.5;
+            let q: Vec<Vector<2>> = (0..n)
+                .map(|k| {
+                    let (x, y) = ((k % side) as f64, (k / side) as f64);
+                    Vector([6.5 * x + 3.0 * draw(k, 0), 6.5 * y + 3.0 * draw(k, 1)])
+                })
+                .collect();
+            let p: Vec<Vector<2>> = (0..n).map(|k| Vector([draw(k, 2), draw(k, 3)])).collect();
+            let (mut search, mut lists, mut scratch) = Default::default();
+            assert!(law.search_neighbours(&mut search, &q, &p, 8.4, &mut lists, &mut scratch));
+            let own = law.control_by_term(&[], |_| &[], &q, &p, &lists, None, 0.0);
+            assert!(
+                lists.pair_count() > 3 * n,
+                "{n} AUVs: {} pairs",
+                lists.pair_count()
+            );
+            for i in 0..n {
+                assert_eq!(
+                    scratch.formation()[i].0.map(f64::to_bits),
+                    own[0][i].0.map(f64::to_bits)
+                );
+            }
+        }
+    }
+
     /// With many obstacles the index skips those out of reach; the sums must keep the same bits.
     #[test]
     fn obstacle_index_changes_no_bit() {

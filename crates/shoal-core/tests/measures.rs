@@ -1,0 +1,88 @@
+//! The measures against a search over every recorded state: the smallest clearances, however the
+//! engine avoids searching (obstacles known far from an AUV are not searched again until it has moved).
+
+use shoal_core::{Frames, Simulation, World, WorldSpec};
+
+const DISCS: [([f64; 2], f64); 4] = [
+    ([40.0, 42.0], 5.0),
+    ([70.0, 66.0], 3.0),
+    ([95.0, 100.0], 6.0),
+    ([30.0, 90.0], 4.0),
+];
+
+/// Each AUV's clearance at a flat state `q` (m): its least `‖q − c‖ − R` over the discs.
+fn clearances(q: &[f64]) -> Vec<f64> {
+    q.chunks(2)
+        .map(|a| {
+            DISCS
+                .iter()
+                .map(|(c, r)| (((a[0] - c[0]).powi(2) + (a[1] - c[1]).powi(2)).sqrt()) - r)
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect()
+}
+
+#[test]
+fn smallest_clearances_are_those_of_every_state() {
+    let obstacles: Vec<String> = DISCS
+        .iter()
+        .map(|(c, r)| {
+            format!(
+                r#"{{"type": "disc", "centre": [{}, {}], "radius": {r}}}"#,
+                c[0], c[1]
+            )
+        })
+        .collect();
+    let spec = format!(
+        r#"{{"dim": 2, "dt": 0.05, "vehicle": {{"type": "double_integrator"}},
+            "target": {{"position": [120.0, 120.0], "safe_radius": 5.0}},
+            "obstacles": [{}],
+            "terms": [{{"type": "exponential_repulsion", "lambda": 50, "alpha_o": 1, "gamma": 2, "n": 2}},
+                      {{"type": "exponential_attraction", "lambda": 50, "alpha_g": 5, "beta": 0.5, "m": 2,
+                        "l_g": 150, "conic": true}},
+                      {{"type": "damping", "c2_gamma": 0.3}}],
+            "safety": {{"separation": 1.6, "clearance": 0.8}}}}"#,
+        obstacles.join(", ")
+    );
+    let spec = WorldSpec::from_json(&spec).unwrap();
+    let q0 = [
+        0.0, 0.0, 10.0, 2.0, 3.0, 30.0, 60.0, 10.0, 20.0, 60.0, 80.0, 40.0,
+    ];
+    let p0 = [0.0; 12];
+    let steps = 3000;
+    for every in [1, 7] {
+        let mut sim = Simulation::new(World::<2>::new(&spec).unwrap(), &q0, &p0).unwrap();
+        let mut frames = Frames::default();
+        sim.advance(steps, every, &mut frames);
+        let mut all = Frames::default();
+        let mut each = Simulation::new(World::<2>::new(&spec).unwrap(), &q0, &p0).unwrap();
+        each.advance(steps, 1, &mut all);
+        let m = sim.metrics();
+        // Each frame's smallest clearance, of the states recorded.
+        for (k, q) in frames.q.chunks(12).enumerate() {
+            let least = clearances(q).into_iter().fold(f64::INFINITY, f64::min);
+            assert_eq!(
+                m.series.min_clearance[k].to_bits(),
+                least.to_bits(),
+                "frame {k}"
+            );
+        }
+        // Each AUV's smallest clearance over every state, and when it was.
+        for (i, record) in m.agents.iter().enumerate() {
+            let (mut best, mut when) = (f64::INFINITY, f64::NAN);
+            for (q, &t) in all.q.chunks(12).zip(&all.t) {
+                let c = clearances(q)[i];
+                if c < best {
+                    (best, when) = (c, t);
+                }
+            }
+            assert_eq!(record.min_clearance.to_bits(), best.to_bits(), "AUV {i}");
+            assert_eq!(record.min_clearance_time, when, "AUV {i}");
+        }
+        let least: Vec<f64> = m.agents.iter().map(|a| a.min_clearance).collect();
+        assert!(
+            least.iter().any(|&c| c < 6.0),
+            "some AUV passes within 6 m: {least:?}"
+        );
+    }
+}
