@@ -630,11 +630,9 @@ mod tests {
                 "{n} AUVs: {} pairs",
                 lists.pair_count()
             );
-            for i in 0..n {
-                assert_eq!(
-                    scratch.formation()[i].0.map(f64::to_bits),
-                    own[0][i].0.map(f64::to_bits)
-                );
+            assert_eq!(scratch.formation().len(), n);
+            for (got, want) in scratch.formation().iter().zip(&own[0]) {
+                assert_eq!(got.0.map(f64::to_bits), want.0.map(f64::to_bits));
             }
         }
     }
