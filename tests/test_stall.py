@@ -192,3 +192,29 @@ def test_an_auv_held_outside_a_full_safe_area_is_let_in_by_those_that_have_arriv
     assert m["outcome"] == "success" and m["collisions"] == 0 and m["arrived"] == 20
     let_in = [e for e in m["stall_events"] if e["recovery"].startswith("let in")]
     assert [e["auvs"] for e in let_in] == [[19]] and let_in[0]["ended_s"] is not None
+
+
+def _hole(recover: bool) -> shoal.Scenario:
+    """Six AUVs settled at goals of their own on a hexagon of the formation's spacing round a hole, where a
+    seventh starts with its goal 100 m beyond: its formation term binds it to them, and they, settled
+    without it, hold still. A disc 90 m off to the side bounds their goal region short of the seventh's
+    goal, so that goal makes a region of its own (without the disc the seven goals are one region, and the
+    seventh, within it, is steered without the formation term from the start); its way keeps 85 m from
+    the disc."""
+    ring = [[7.0 * math.cos(k * math.pi / 3), 7.0 * math.sin(k * math.pi / 3)] for k in range(6)]
+    data = {"name": "hole", "target": {"position": [0.0, 100.0], "safe_radius": 2.0},
+            "obstacles": [{"centre": [-90.0, 0.0], "radius": 5.0}],
+            "agents": {"positions": ring + [[0.0, 0.0]], "goals": ring + [[0.0, 100.0]]},
+            "safety": {"filter": {}}, "guidance": {}, "stall": {"recover": recover},
+            "integrator": {"duration": 150.0, "record_every": 500}}
+    return shoal.Scenario.from_dict(data)
+
+
+def test_an_auv_held_among_auvs_settled_at_their_own_goals_is_let_through():
+    held = shoal.simulate(_hole(recover=False)).metrics
+    assert held["outcome"] == "stalled" and held["stalled"] == [6] and held["arrived"] == 6
+    assert "held among 6 AUVs that have arrived at their own goals" in held["stall_events"][0]["cause"]
+    m = shoal.simulate(_hole(recover=True)).metrics
+    assert m["outcome"] == "success" and m["collisions"] == 0 and m["arrived"] == 7
+    let_through = [e for e in m["stall_events"] if e["recovery"].startswith("let through")]
+    assert [e["auvs"] for e in let_through] == [[6]] and let_through[0]["ended_s"] is not None
