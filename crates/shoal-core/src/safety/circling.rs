@@ -1,8 +1,10 @@
 //! The backup of a vehicle that cannot rest (its fins turn it only as it moves, a REMUS 100): braking to
 //! a stop is no backup for it, since at rest it has no steerage and drifts where its buoyancy takes it
 //! (docs/vehicles.md). What it can fly for ever is: straight on along its course, changing its speed at
-//! its braking α to its steerage way v_L (after its actuators' lag, and for that lag again before its fins
-//! bite at v_L), then its tightest turn to its own starboard, radius R, at v_L. Every vehicle of the fleet
+//! its braking α to its steerage way v_L, then its tightest turn to its own starboard, radius R, at v_L.
+//! The path is what the backup's own acceleration flies (so that h does not fall along it); the
+//! vehicle's lag T, by which it follows the command late, is a margin: `|s − v_L|·T` along its path and
+//! `(s·T)²/(2R)` off it, for each of the two. Every vehicle of the fleet
 //! turns to its own right, as the rules of the road ask, so that two meeting head-on turn apart.
 //!
 //! Once both circle at v_L they turn at the same rate ω = v_L/R: the offset of each from its circle's
@@ -82,7 +84,7 @@ impl Circling {
         } else {
             Vector([heading.cos(), heading.sin()])
         };
-        let change = self.lag + (s - self.speed).abs() / self.braking;
+        let change = (s - self.speed).abs() / self.braking;
         Path {
             q,
             d,
@@ -92,9 +94,9 @@ impl Circling {
             } else {
                 self.braking
             },
-            lag: self.lag,
+            lag: 0.0,
             change,
-            turn: change + self.lag,
+            turn: change,
             v: self.speed,
             radius: self.radius,
         }
@@ -112,7 +114,12 @@ impl Circling {
             closest = closest.min((a.at(t) - b.at(t)).norm());
         }
         let ((ca, ra), (cb, rb)) = (a.circle(later), b.circle(later));
-        closest.min(((ca - cb).norm() - (ra - rb).norm()).abs())
+        closest.min(((ca - cb).norm() - (ra - rb).norm()).abs()) - self.deviation(a.s) - self.deviation(b.s)
+    }
+
+    /// How far (m) a vehicle at speed `s` (m/s) may be from its backup's path for its lag.
+    fn deviation(&self, s: f64) -> f64 {
+        (s - self.speed).abs() * self.lag + (s * self.lag).powi(2) / (2.0 * self.radius)
     }
 
     /// The backup's acceleration (m/s²) at velocity `p` (m/s) with heading `heading` (rad, read at
@@ -148,7 +155,7 @@ mod tests {
             radius: 5.0,
             speed: 0.5,
             braking: 0.1,
-            lag: 1.0,
+            lag: 0.0,
         }
     }
 
@@ -161,12 +168,12 @@ mod tests {
 
     #[test]
     fn head_on_they_turn_apart() {
-        // Both at v_L, head-on on one line L apart: each goes 2·lag·v_L on, then circles to its right:
-        // centres 2R apart across and L − 4·lag·v_L along, offsets 2R apart.
+        // Both at v_L, head-on on one line L apart: each circles to its right at once: centres 2R apart
+        // across and L along, offsets 2R apart.
         let c = remus();
         for l in [8.0, 12.0, 20.0] {
             let g = c.gap(Vector([0.0, 0.0]), Vector([0.5, 0.0]), 0.0, Vector([l, 0.0]), Vector([-0.5, 0.0]), 0.0);
-            let along: f64 = l - 4.0 * c.lag * c.speed;
+            let along: f64 = l;
             let want = (along.abs().hypot(10.0) - 10.0).min(along.abs());
             assert!((g - want).abs() < 1e-9, "{l}: {g} against {want}");
         }
