@@ -37,13 +37,11 @@ use crate::error::{positive, Error, Result, Table};
 use crate::lp::{self, HalfSpace, Outcome};
 use crate::obstacles::{Geometry, Obstacle};
 use crate::vector::Vector;
-use circling::Circling;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use stopping::Stopping;
 
 mod capability;
-mod circling;
 mod stopping;
 
 pub use capability::{Achievable, Capability, Heading};
@@ -242,9 +240,6 @@ pub struct Filter {
     /// How far (m) beyond the required separation the closest approach of two AUVs' stopping paths
     /// must come before their barrier acts: the spec's, at least what they can close in one step.
     activation: f64,
-    /// For a vehicle that cannot rest: the turning backup its pair barriers are written on instead of
-    /// braking to a stop (see [`circling`]).
-    circling: Option<Circling>,
 }
 
 impl Filter {
@@ -285,15 +280,6 @@ impl Filter {
             v_sight,
             dt,
             activation: f.activation.max(4.0 * dt * v_limit),
-            circling: vehicle
-                .heading
-                .filter(|h| h.radius > 0.0 && h.loiter > 0.0)
-                .map(|h| Circling {
-                    radius: h.radius,
-                    speed: h.loiter,
-                    braking: f.braking,
-                    lag: vehicle.lag,
-                }),
         }))
     }
 
@@ -358,22 +344,12 @@ impl Filter {
         own: f64,
         acts_within: f64,
         braking: Vector<D>,
-        turning: Option<(Vector<D>, f64)>,
     ) -> Option<HalfSpace<D>> {
         let apart = q - j.q;
         let required = self.separation + own + j.uncertainty;
         let d2 = apart.norm_squared();
         if d2 > (required + self.lookahead).powi(2) {
             return None;
-        }
-        // A vehicle that cannot rest keeps its pairs apart on its backup of braking to steerage way and
-        // turning to starboard (see [`circling`]) while both are under way (a neighbour's course is read
-        // from its velocity), on braking to a stop otherwise.
-        if let (Some(c), Some((backup, heading)), true) = (&self.circling, turning, D == 2) {
-            let floor = 0.5 * c.speed;
-            if plane(p).norm() >= floor && plane(j.p).norm() >= floor {
-                return self.circling_neighbour(c, q, p, heading, j, required, acts_within, backup);
-            }
         }
         // The paths come nearer than the distance now by at most the two stopping distances, and by at
         // most the relative speed times the longer stopping time: first the bound without roots.
@@ -400,40 +376,6 @@ impl Filter {
         let braking_rate = n.dot(mine.velocity(tau) - theirs.velocity(tau));
         let slack = 0.5 * (self.gain * (d - required) + braking_rate);
         self.half_space(mine.sensitivity(tau, n), n, braking, slack)
-    }
-
-    /// The pair barrier of a vehicle that cannot rest, on both vehicles' backups of braking to steerage
-    /// way and turning to starboard (see [`circling`]): h (m) = the closest the two come less the
-    /// required separation, i's share `∂h/∂p_i·(u_i − b_i) ≥ −½γh` from its backup acceleration
-    /// `backup` (in 2-D); the derivatives by central differences. None while h exceeds `acts_within`.
-    #[allow(clippy::too_many_arguments)]
-    fn circling_neighbour<const D: usize>(
-        &self,
-        c: &Circling,
-        q: Vector<D>,
-        p: Vector<D>,
-        heading: f64,
-        j: &Seen<D>,
-        required: f64,
-        acts_within: f64,
-        backup: Vector<D>,
-    ) -> Option<HalfSpace<D>> {
-        let (qj, pj) = (plane(j.q), plane(j.p));
-        let gap = |q: Vector<2>, p: Vector<2>| c.gap(q, p, heading, qj, pj, 0.0) - required;
-        let (q2, p2) = (plane(q), plane(p));
-        let h = gap(q2, p2);
-        if h > acts_within {
-            return None;
-        }
-        let (mut dh_dp, mut dh_dq) = (Vector::ZERO, Vector::ZERO);
-        let (step_p, step_q) = (1e-6 * (1.0 + p2.norm()), 1e-6 * (1.0 + c.radius));
-        for k in 0..2 {
-            let mut e = Vector::<2>::ZERO;
-            e.0[k] = 1.0;
-            dh_dp.0[k] = (gap(q2, p2 + e * step_p) - gap(q2, p2 - e * step_p)) / (2.0 * step_p);
-            dh_dq.0[k] = (gap(q2 + e * step_q, p2) - gap(q2 - e * step_q, p2)) / (2.0 * step_q);
-        }
-        self.half_space(dh_dp, dh_dq, backup, 0.5 * self.gain * h)
     }
 
     /// The obstacle barrier's half-space for an AUV at `q`, `p` (m, m/s), keeping `own` (m) more than
@@ -601,25 +543,10 @@ impl Filter {
             * (speed / self.braking + self.vehicle.lag + 0.5 * self.dt)
             / self.gain;
         let acts_within = idle_beyond.min(self.activation);
-        // A vehicle that cannot rest may keep its pairs apart on its turning backup instead.
-        let circling = self.circling.as_ref().filter(|_| D == 2).map(|c| {
-            let mut b = Vector::ZERO;
-            let a = c.acceleration(plane(ground), me.heading, self.dt);
-            (b.0[0], b.0[1]) = (a.0[0], a.0[1]);
-            (achievable.nearest(b), me.heading)
-        });
         for j in neighbours {
-            constraints.extend(self.neighbour(q, ground, &j, own, acts_within, braking, circling));
+            constraints.extend(self.neighbour(q, ground, &j, own, acts_within, braking));
             if both {
-                constraints.extend(self.neighbour(
-                    q,
-                    turning,
-                    &j,
-                    own,
-                    acts_within,
-                    braking,
-                    circling,
-                ));
+                constraints.extend(self.neighbour(q, turning, &j, own, acts_within, braking));
             }
         }
         // Without a vehicle limit, no more than the law asked or twice the braking: the barriers are
@@ -757,9 +684,4 @@ fn first_axis<const D: usize>() -> Vector<D> {
     let mut x = Vector::ZERO;
     x.0[0] = 1.0;
     x
-}
-
-/// The horizontal part of a vector (its first two components).
-fn plane<const D: usize>(v: Vector<D>) -> Vector<2> {
-    Vector([v.0[0], v.0[1]])
 }
