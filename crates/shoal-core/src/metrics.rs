@@ -64,6 +64,11 @@ pub struct AgentRecord {
     /// still far from it (see [`Metrics::observe_state`]); −∞ when not known.
     far: f64,
     far_from: [f64; 3],
+    /// Its smallest clearance (m) at a recorded frame's position `seen_from` (first D coordinates, m),
+    /// −∞ when none is known: among fixed discs and spheres, its clearance anywhere is at least that
+    /// less the distance from there (see [`Metrics::observe_frame`]).
+    seen: f64,
+    seen_from: [f64; 3],
 }
 
 impl Default for AgentRecord {
@@ -85,6 +90,8 @@ impl Default for AgentRecord {
             onset: None,
             far: f64::NEG_INFINITY,
             far_from: [0.0; 3],
+            seen: f64::NEG_INFINITY,
+            seen_from: [0.0; 3],
         }
     }
 }
@@ -155,6 +162,9 @@ struct LastGraph {
     /// Agent i's neighbours are `ids[starts[i]..starts[i + 1]]`.
     starts: Vec<usize>,
     ids: Vec<u32>,
+    /// The neighbour search's storage the graph was taken from ([`Neighbours::raw`]): the same storage
+    /// again is the same graph, told by three comparisons of whole arrays.
+    raw: (Vec<usize>, Vec<u32>, Vec<u32>),
     components: usize,
     connectivity: f64,
 }
@@ -162,15 +172,21 @@ struct LastGraph {
 impl LastGraph {
     /// Whether `neighbours` over `n` agents is this graph.
     fn is(&self, neighbours: &Neighbours, n: usize) -> bool {
+        if self.starts.len() != n + 1 {
+            return false;
+        }
+        let (offsets, lens, ids) = neighbours.raw();
+        if offsets == self.raw.0 && lens == self.raw.1 && ids == self.raw.2 {
+            return true;
+        }
         // Element by element: the lists are short, shorter than a call of memcmp is worth.
-        self.starts.len() == n + 1
-            && (0..n).all(|i| {
-                let (now, then) = (
-                    neighbours.of(i),
-                    &self.ids[self.starts[i]..self.starts[i + 1]],
-                );
-                now.len() == then.len() && now.iter().zip(then).all(|(a, b)| a == b)
-            })
+        (0..n).all(|i| {
+            let (now, then) = (
+                neighbours.of(i),
+                &self.ids[self.starts[i]..self.starts[i + 1]],
+            );
+            now.len() == then.len() && now.iter().zip(then).all(|(a, b)| a == b)
+        })
     }
 
     fn remember(
@@ -187,6 +203,14 @@ impl LastGraph {
             self.ids.extend_from_slice(neighbours.of(i));
             self.starts.push(self.ids.len());
         }
+        let (offsets, lens, ids) = neighbours.raw();
+        let raw = &mut self.raw;
+        raw.0.clear();
+        raw.0.extend_from_slice(offsets);
+        raw.1.clear();
+        raw.1.extend_from_slice(lens);
+        raw.2.clear();
+        raw.2.extend_from_slice(ids);
         (self.components, self.connectivity) = (components, connectivity);
     }
 }
@@ -591,22 +615,54 @@ impl Metrics {
                 .filter(|c| !c.is_nan())
                 .fold(min_clearance, f64::min);
         }
+        // Among fixed discs and spheres that are every AUV's near obstacles, an AUV's clearance is the
+        // least distance to them less their radii, which changes by at most the distance moved: its
+        // clearance at a frame bounds it at the next ones from below (less room for rounding), so an
+        // AUV whose bound is not below the smallest clearance so far need not be searched.
+        let rigid = taken
+            && !world.has_moving_obstacles()
+            && world.obstacles.near_everywhere()
+            && obstacles.iter().all(|o| o.shape.round().is_some());
         for (i, &qi) in q.iter().enumerate() {
-            let agent = &self.agents[i];
-            if taken && !(agent.clearance_now.is_nan() && agent.clearance_floor < min_clearance) {
+            let agent = &mut self.agents[i];
+            if taken && !agent.clearance_now.is_nan() {
+                if rigid {
+                    agent.seen = agent.clearance_now;
+                    agent.seen_from[..D].copy_from_slice(&qi.0);
+                }
                 continue;
             }
+            let mut floor = agent.clearance_floor;
+            if rigid && agent.seen > f64::NEG_INFINITY {
+                let from = Vector(std::array::from_fn(|a| agent.seen_from[a]));
+                let rounding = 1e-12 * (agent.seen.abs() + largest(qi) + largest(from));
+                let bound = agent.seen - (qi - from).norm() - rounding - SKIP_MARGIN;
+                floor = floor.max(bound);
+            }
+            let search = floor < min_clearance;
+            if taken && !search {
+                continue;
+            }
+            // With `rigid`, this AUV's own smallest clearance is found (each disc against its own
+            // smallest so far) to bound it at the next frames; else each disc only against the
+            // smallest clearance so far of all.
+            let mut own = f64::INFINITY;
             for &k in world.obstacles.near(qi) {
                 let obstacle = &obstacles[k as usize];
                 // A disc whose centre is farther than R plus the smallest clearance so far (with room
                 // for rounding) cannot lower it: its root is not taken.
                 if let Some((centre, radius)) = obstacle.shape.round() {
-                    let reach = min_clearance + radius;
+                    let reach = if rigid { own } else { own.min(min_clearance) } + radius;
                     if reach > 0.0 && (qi - centre).norm_squared() > reach * reach * (1.0 + 1e-9) {
                         continue;
                     }
                 }
-                min_clearance = min_clearance.min(obstacle.clearance(qi));
+                own = own.min(obstacle.clearance(qi));
+            }
+            min_clearance = min_clearance.min(own);
+            if rigid {
+                agent.seen = own;
+                agent.seen_from[..D].copy_from_slice(&qi.0);
             }
         }
         let n = q.len();

@@ -109,6 +109,13 @@ impl Neighbours {
         out
     }
 
+    /// The storage as it is: each agent's slot, each list's length, and every slot's id (a slot beyond
+    /// its list's length holds what an earlier search left). Equal storages are equal lists; unequal
+    /// ones may still hold the same lists.
+    pub(crate) fn raw(&self) -> (&[usize], &[u32], &[u32]) {
+        (&self.offsets, &self.lens, &self.ids)
+    }
+
     /// Number of storage slots: the length of an array with one value per slot.
     pub fn slots(&self) -> usize {
         self.ids.len()
