@@ -46,18 +46,16 @@ def check_reachable(scenario: Scenario) -> None:
     own goal's): with ``[guidance]``, the guidance's (the engine plans once for it); without, among obstacles that do not
     move and with one target for all, a plan that keeps only the required clearance (see
     :func:`unguided_plan`); in a current, see :func:`check_current`."""
-    if scenario.formation is not None and scenario.guidance is not None:
-        pass  # the formation's legs are planned (and a leg without a way refused) when the scenario is read
-    elif scenario.guidance is not None:
+    if scenario.guidance is None:
+        plan = unguided_plan(scenario)
+        if plan is not None and not plan["reachable"].all():
+            raise Unreachable(scenario.name, plan, guided=False)
+    elif scenario.formation is None:  # a formation's legs are planned, a leg without a way refused, when read
         q, p = scenario.initial_state()
         # With goals of their own, the plans of the run (one per goal region); else the target's.
         plan = scenario.compiled.plan(q) if scenario.agents.goals is None else Simulation(scenario.compiled, q, p).guidance()
         if not plan["reachable"].all():
             raise Unreachable(scenario.name, plan)
-    else:
-        plan = unguided_plan(scenario)
-        if plan is not None and not plan["reachable"].all():
-            raise Unreachable(scenario.name, plan, guided=False)
     check_current(scenario)
 
 

@@ -350,19 +350,15 @@ impl<const D: usize> Guidance<D> {
 
     /// Per AUV, whether it is within its goal's safe area.
     fn inside<'a>(&'a self, q: &'a [Vector<D>]) -> impl Iterator<Item = bool> + 'a {
-        let near_home = self.safe_radius * self.safe_radius;
-        q.iter()
-            .zip(&self.homes)
-            .map(move |(&qi, &h)| (qi - h).norm_squared() <= near_home)
+        within(q, &self.homes, self.safe_radius)
     }
 
     /// Once AUVs are let in, lets in those pushed out of their goal's safe area after they had arrived.
     fn let_in_pushed_out(&mut self, q: &[Vector<D>]) {
-        let Some(mut been_in) = self.been_in.take() else {
+        let Some(been_in) = self.been_in.as_mut() else {
             return;
         };
-        let inside: Vec<bool> = self.inside(q).collect();
-        for (i, inside) in inside.into_iter().enumerate() {
+        for (i, inside) in within(q, &self.homes, self.safe_radius).enumerate() {
             if inside {
                 been_in[i] = true;
             } else if been_in[i] {
@@ -370,7 +366,6 @@ impl<const D: usize> Guidance<D> {
                 self.settling[i] = true;
             }
         }
-        self.been_in = Some(been_in);
     }
 
     /// How far (m) AUV i at `q` still has to go along its way: T at its cell plus the straight distance
@@ -561,4 +556,15 @@ pub fn centre_start<const D: usize>(q: &[Vector<D>]) -> Option<(usize, Vector<D>
         .copied()
         .enumerate()
         .min_by(|a, b| (a.1 - mean).norm().total_cmp(&(b.1 - mean).norm()))
+}
+
+/// Per AUV, whether it is within `radius` (m) of its home.
+fn within<'a, const D: usize>(
+    q: &'a [Vector<D>],
+    homes: &'a [Vector<D>],
+    radius: f64,
+) -> impl Iterator<Item = bool> + 'a {
+    q.iter()
+        .zip(homes)
+        .map(move |(&qi, &h)| (qi - h).norm_squared() <= radius * radius)
 }
