@@ -36,6 +36,8 @@ class World:
         """The guidance's plan for starts q (N, D) in m at t = 0: reachable (N,) bool, reasons (N,) str,
         path (K, D) m, path_length_m, planning_time_s, cells, resolution_m, clearance_m, algorithm;
         algorithm: "fast_marching", "dijkstra" or "astar" (one way, reachable None) instead of the world's."""
+    def plan_cells(self, q: np.ndarray) -> int:
+        """The ``cells`` of the grid ``plan`` would plan on for starts q (N, D) in m, without planning."""
     def surely_reachable(self, q: np.ndarray) -> bool:
         """Whether every start q (N, D) in m surely has a way, as ``plan`` would find, without its field;
         False where only ``plan`` can tell (or without guidance)."""

@@ -298,6 +298,7 @@ impl<const D: usize> VecEnvironment<D> {
                 distances: Vec::new(),
                 arrived_before: Vec::new(),
             };
+            episode.sim.skip_measures(); // what an environment measures, it measures itself
             episode.begin(&env.spec);
             env.worlds.push(episode);
         }
@@ -699,17 +700,19 @@ impl<const D: usize> Episode<D> {
         let guidance = self.sim.state().guidance.as_ref();
         let neighbours = self.sim.neighbours();
         let size = spec.observation_size(D, guidance.is_some());
+        // Padding is zeros but for an obstacle's distance: the rows are zeroed first, then written.
         let out = &mut self.observation;
         out.clear();
-        out.reserve(q.len() * size);
+        out.resize(q.len() * size, 0.0);
         let nearest = &mut self.nearest;
-        for i in 0..q.len() {
-            out.extend_from_slice(&(goals[i] - q[i]).0);
-            out.extend_from_slice(&p[i].0);
+        for (i, row) in out.chunks_exact_mut(size).enumerate() {
+            let mut row = Row { row, at: 0 };
+            row.put(&(goals[i] - q[i]).0);
+            row.put(&p[i].0);
             if let Some(guidance) = guidance {
                 let (direction, length) = way(guidance.plan_of(i), q[i]);
-                out.extend_from_slice(&direction.0);
-                out.push(length);
+                row.put(&direction.0);
+                row.put(&[length]);
             }
             nearest.clear();
             nearest.extend(
@@ -719,17 +722,13 @@ impl<const D: usize> Episode<D> {
                     .map(|&j| ((q[j as usize] - q[i]).norm_squared(), j)),
             );
             nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            for k in 0..spec.neighbours {
-                match nearest.get(k) {
-                    Some(&(_, j)) => {
-                        let j = j as usize;
-                        out.extend_from_slice(&(q[j] - q[i]).0);
-                        out.extend_from_slice(&(p[j] - p[i]).0);
-                        out.push(1.0);
-                    }
-                    None => out.resize(out.len() + 2 * D + 1, 0.0),
-                }
+            for &(_, j) in nearest.iter().take(spec.neighbours) {
+                let j = j as usize;
+                row.put(&(q[j] - q[i]).0);
+                row.put(&(p[j] - p[i]).0);
+                row.put(&[1.0]);
             }
+            row.skip(spec.neighbours.saturating_sub(nearest.len()) * (2 * D + 1));
             if spec.obstacles == 0 {
                 continue;
             }
@@ -743,21 +742,35 @@ impl<const D: usize> Episode<D> {
                     .filter(|&(delta, _)| delta <= spec.obstacle_range),
             );
             nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            for k in 0..spec.obstacles {
-                match nearest.get(k) {
-                    Some(&(_, o)) => {
-                        let surface = obstacles[o as usize].closest(q[i]);
-                        out.push(surface.delta);
-                        out.extend_from_slice(&surface.normal.0);
-                        out.push(1.0);
-                    }
-                    None => {
-                        out.push(spec.obstacle_range);
-                        out.resize(out.len() + D + 1, 0.0);
-                    }
-                }
+            for &(_, o) in nearest.iter().take(spec.obstacles) {
+                let surface = obstacles[o as usize].closest(q[i]);
+                row.put(&[surface.delta]);
+                row.put(&surface.normal.0);
+                row.put(&[1.0]);
+            }
+            for _ in nearest.len()..spec.obstacles {
+                row.put(&[spec.obstacle_range]);
+                row.skip(D + 1);
             }
         }
+    }
+}
+
+/// One AUV's observation as it is written, part after part, over zeros.
+struct Row<'a> {
+    row: &'a mut [f64],
+    at: usize,
+}
+
+impl Row<'_> {
+    fn put(&mut self, values: &[f64]) {
+        self.row[self.at..self.at + values.len()].copy_from_slice(values);
+        self.at += values.len();
+    }
+
+    /// Leaves `n` values at zero (padding).
+    fn skip(&mut self, n: usize) {
+        self.at += n;
     }
 }
 

@@ -164,6 +164,12 @@ impl<const D: usize> Simulation<D> {
         &self.metrics
     }
 
+    /// From now on the steps leave the run's measures ([`Simulation::metrics`]) as they are, for a
+    /// caller that measures what it needs itself (an environment); nothing else a step does changes.
+    pub fn skip_measures(&mut self) {
+        self.work.unmeasured = true;
+    }
+
     /// What the safety filter did to each AUV's control at the current state.
     pub fn interventions(&self) -> &[Intervention] {
         self.work.interventions()

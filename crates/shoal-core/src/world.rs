@@ -325,6 +325,21 @@ impl<const D: usize> World<D> {
         )
     }
 
+    /// The cells of the grid [`World::plan`] would plan on for starts `q` (m), without making it (its
+    /// `cells`); the same error as the plan's where the grid cannot be made or there is no guidance.
+    pub fn plan_cells(&self, q: &[Vector<D>]) -> Result<usize> {
+        let Some(spec) = &self.guidance else {
+            return Err(Error::invalid(
+                "guidance",
+                "none",
+                "the world has no guidance to plan with",
+            ));
+        };
+        let obstacles = self.obstacles_at(0.0);
+        let (lo, hi) = region(spec, &obstacles, q, self.law.target(), self.safe_radius);
+        Ok(Grid::size_over(lo, hi, spec.resolution)?.iter().product())
+    }
+
     /// Whether every start in `q` (m) surely has a way to the target's safe area, as [`World::plan`]
     /// would find, found without its field ([`crate::planning::surely_reachable`]); false where only
     /// the plan can tell, and without guidance or with ways kept to where the law can fly.

@@ -140,6 +140,12 @@ impl World {
         report(py, &plan.map_err(to_py)?)
     }
 
+    /// The `cells` of the grid `plan` would plan on for starts q (N, D) (m), without planning.
+    fn plan_cells(&self, q: PyReadonlyArray2<'_, f64>) -> PyResult<usize> {
+        let qs = flat(&q, self.dim, "q")?;
+        by_dim!(&self.inner, w => w.plan_cells(&vectors(qs))).map_err(to_py)
+    }
+
     /// Whether every start q (N, D) (m) surely has a way to the target's safe area, as `plan` would
     /// find, without computing its field; False where only `plan` can tell (or without guidance).
     fn surely_reachable(&self, py: Python<'_>, q: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {

@@ -30,13 +30,22 @@ class Step:
     """
 
     observations: np.ndarray
-    final_observations: np.ndarray
     rewards: np.ndarray
     terminated: np.ndarray
     truncated: np.ndarray
     collisions: np.ndarray
     clearances: np.ndarray
     arrivals: np.ndarray
+    #: The engine's last observations where an episode ended; None: none ended (see final_observations).
+    ended_observations: np.ndarray | None = None
+
+    @property
+    def final_observations(self) -> np.ndarray:
+        """(B, N, O): the last observation of each episode that ended, else as ``observations`` (a copy,
+        made when first asked for)."""
+        if self.ended_observations is None:
+            self.ended_observations = self.observations.copy()
+        return self.ended_observations
 
     @property
     def done(self) -> np.ndarray:
@@ -123,9 +132,9 @@ class Worlds:
         self.core.step(np.ascontiguousarray(actions, dtype=np.float64))
         out = self.core.outcome()
         observations = self.core.observations()
-        ended = (out["terminated"] | out["truncated"]).any()
-        final = self.core.final_observations() if ended else observations.copy()
-        return Step(observations=observations, final_observations=final, **out)
+        ended = out["terminated"].any() or out["truncated"].any()
+        final = self.core.final_observations() if ended else None
+        return Step(observations=observations, ended_observations=final, **out)
 
     def law_actions(self) -> np.ndarray:
         """What the scenario's control law commands (B, N, D) in m/s² at every world's current state, as

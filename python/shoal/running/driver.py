@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+import weakref
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -96,7 +97,23 @@ CONFIRM_CELLS = 4 * 10**6
 PROBE_COARSE = 8.0
 
 
+#: :func:`unguided_plan`'s answer for each scenario alive (by id, with a weak reference to it), as it never
+#: changes once validated.
+_UNGUIDED: dict[int, tuple[weakref.ref, dict[str, Any] | None]] = {}
+
+
 def unguided_plan(scenario: Scenario) -> dict[str, Any] | None:
+    """:func:`plan_unguided`, made once per scenario (the same answer, found again for nothing)."""
+    known = _UNGUIDED.get(id(scenario))
+    if known is not None and known[0]() is scenario:
+        return known[1]
+    plan = plan_unguided(scenario)
+    _UNGUIDED[id(scenario)] = (weakref.ref(scenario), plan)
+    weakref.finalize(scenario, _UNGUIDED.pop, id(scenario), None)
+    return plan
+
+
+def plan_unguided(scenario: Scenario) -> dict[str, Any] | None:
     """For a scenario without ``[guidance]`` (2-D or 3-D) with one target for every AUV, among its obstacles
     that do not move: the plan of a guidance at its defaults that keeps the required clearance c and
     nothing more (ways the law could not fly are not taken out), whose ``reachable`` says which starts have
@@ -121,9 +138,6 @@ def unguided_plan(scenario: Scenario) -> dict[str, Any] | None:
         world["safety"] = world["safety"] | {"clearance": min(c, clearance)}  # the probe's own, for its plan alone
         return World(json.dumps(world, allow_nan=False))
 
-    def plan(h: float, c: float) -> dict[str, Any]:
-        return probe(h, c).plan(q)
-
     def on_cells(limit: float) -> dict[str, Any]:
         h = max(1.0, (measure / limit) ** (1.0 / scenario.dim))
         fine = probe(h, max(0.1 * clearance, clearance - math.sqrt(scenario.dim) * (h - 1.0)))
@@ -133,7 +147,7 @@ def unguided_plan(scenario: Scenario) -> dict[str, Any] | None:
         return fine.plan(q)
 
     try:
-        measure = plan(PROBE_COARSE, clearance)["cells"] * PROBE_COARSE**scenario.dim  # the region's, m^D
+        measure = probe(PROBE_COARSE, clearance).plan_cells(q) * PROBE_COARSE**scenario.dim  # the region's, m^D
         found = on_cells(PROBE_CELLS[scenario.dim])
         if found["reachable"].all() or found["resolution_m"] <= 1.0:
             return found

@@ -47,13 +47,15 @@ from shoal.spec.model import SpecModel, validation_error
 from shoal.spec.obstacles import Obstacle, shape_data
 from shoal.spec.ocean_data import DataError
 from shoal.spec.safety import Safety
-from shoal.spec.source import SCENARIOS_DIR, read_toml
+from shoal.spec.source import SCENARIOS_DIR, builtin_path, read_toml
 from shoal.spec.source import builtin_names as _builtin_names
 from shoal.spec.starts import COINCIDENT, closest_pair_within, crowded_cell
 from shoal.spec.terms import Term
 from shoal.spec.vehicles import DoubleIntegrator, Vehicle
 
 BUILTIN_DIR = SCENARIOS_DIR
+#: The built-in loaded last, by (path, modification time, size) of its file (see :meth:`Scenario.load`).
+_BUILTINS: dict[tuple[str, int, int], Scenario] = {}
 
 #: Where a value comes from: the paper, this project's assumption, tuning, derived from other values (each
 #: explained in docs/paper.md), or Shoal's default derived from the rest of the scenario because the file
@@ -274,7 +276,15 @@ class Scenario(SpecModel):
     # ---- construction -------------------------------------------------------------------------------
     @classmethod
     def load(cls, source: str | Path) -> Scenario:
-        """A built-in scenario by name, or a TOML file by path. Raises ScenarioError on bad input."""
+        """A built-in scenario by name, or a TOML file by path. Raises ScenarioError on bad input. A
+        built-in is read and checked once in a process (a scenario never changes once validated): loaded
+        again, while its file is unchanged, it is the same object."""
+        builtin = builtin_path(source, BUILTIN_DIR)
+        if builtin is not None:
+            stat = builtin.stat()
+            key = (str(builtin), stat.st_mtime_ns, stat.st_size)
+            if key in _BUILTINS:
+                return _BUILTINS[key]
         path, _, data = read_toml(source, BUILTIN_DIR, "scenario")
 
         def beside(table: Any, kind: str) -> Any:  # a data file is relative to the scenario's
@@ -289,7 +299,11 @@ class Scenario(SpecModel):
             data["current"] = beside(data["current"], "gridded")
         if isinstance(data.get("obstacles"), list):
             data["obstacles"] = [beside(o, "bathymetry") for o in data["obstacles"]]
-        return cls.from_dict(data, source=str(path))
+        scenario = cls.from_dict(data, source=str(path))
+        if builtin is not None:
+            _BUILTINS.clear()  # only the last one: a sweep or notebook loads one built-in again and again
+            _BUILTINS[key] = scenario
+        return scenario
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<scenario>") -> Scenario:

@@ -15,6 +15,9 @@ pub(super) fn run<const D: usize>(
     if let Some(nav) = &mut s.navigation {
         nav.measure(&s.q);
     }
+    if x.unmeasured {
+        return;
+    }
     // The step that led here applied the commands still held (the decision of this state comes after).
     let drift = (!x.drift.is_empty()).then_some(&x.drift[..]);
     let step = (s.step > 0 && x.previous.len() == s.q.len()).then_some((

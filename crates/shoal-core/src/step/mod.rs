@@ -125,6 +125,8 @@ pub struct Work<const D: usize> {
     /// Whether the commands of the current state are given from outside (a policy's) instead of the
     /// law's.
     pub(crate) given: bool,
+    /// Whether the measure stage leaves the run's measures alone ([`crate::Simulation::skip_measures`]).
+    pub(crate) unmeasured: bool,
 }
 
 impl<const D: usize> Work<D> {
