@@ -5,7 +5,8 @@
 Prints the best of `--repeat` runs, wall time and process CPU time (which other load on the machine changes
 less), for the engine recording every step (as `shoal run` does), the engine recording only the first and
 last frames, `shoal.simulate("paper")` end to end (loading the scenario, every step recorded, every
-measure, the run's metrics), and the NumPy reference in the same process; then the ratios. Targets: the
+measure, the run's metrics; the built-in loaded before, as in a sweep or a notebook, and loaded anew, as
+in a process's first run), and the NumPy reference in the same process; then the ratios. Targets: the
 whole paper run in under 20 ms, and end to end at most 1.3x the engine recording nothing.
 """
 
@@ -18,6 +19,7 @@ import time
 
 import shoal
 from shoal import reference
+from shoal.spec import scenario as builtins
 from shoal._core import Simulation
 
 
@@ -48,10 +50,14 @@ def main() -> None:
     def end_to_end():
         return shoal.simulate("paper", threads=1)
 
-    # Alternating, so that a change of load falls on all three alike.
-    rounds = [(best_of(args.repeat, engine(1)), best_of(args.repeat, engine(steps)), best_of(args.repeat, end_to_end))
-              for _ in range(3)]
-    recorded, bare, whole = ((min(r[k][0] for r in rounds), min(r[k][1] for r in rounds)) for k in range(3))
+    def first_load():  # as the first run of a process: the built-in read, checked and compiled anew
+        builtins._BUILTINS.clear()
+        return shoal.simulate("paper", threads=1)
+
+    # Alternating, so that a change of load falls on all four alike.
+    rounds = [(best_of(args.repeat, engine(1)), best_of(args.repeat, engine(steps)), best_of(args.repeat, end_to_end),
+               best_of(args.repeat, first_load)) for _ in range(3)]
+    recorded, bare, whole, first = ((min(r[k][0] for r in rounds), min(r[k][1] for r in rounds)) for k in range(4))
     oracle = best_of(1, lambda: reference.simulate(q, p, world, steps, record_every=steps))
 
     agent_steps = steps * n
@@ -62,12 +68,13 @@ def main() -> None:
         ("engine, every step recorded", recorded),
         ("engine, first and last frames", bare),
         ('shoal.simulate("paper")', whole),
+        ('  the same, first load', first),
         ("shoal.reference (NumPy)", oracle),
     ]
     print(f"  {'':<32} {'wall':>9s}     {'CPU':>9s}")
     for label, (seconds, cpu) in rows:
         print(f"  {label:<32} {seconds * 1e3:9.2f} ms  {cpu * 1e3:9.2f} ms  {agent_steps / seconds:14,.0f} agent-steps/s")
-    for label, (seconds, cpu) in (rows[0], rows[2]):
+    for label, (seconds, cpu) in rows[:1] + rows[2:4]:
         print(f"  {label} / engine recording nothing: {seconds / bare[0]:.2f}x wall, {cpu / bare[1]:.2f}x CPU")
     print(f"  speed-up over the reference: {oracle[0] / bare[0]:,.0f}x (recording every step: {oracle[0] / recorded[0]:,.0f}x)")
     verdict = "meets" if whole[0] < 0.020 else "misses"

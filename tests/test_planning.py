@@ -300,3 +300,12 @@ def test_the_assignment_of_goals_is_the_least_sum_of_squared_lengths(guided):
         best = float(cost[rows, cols].sum())
         assert float(cost[np.arange(7), sigma].sum()) == pytest.approx(best, abs=7e-4)  # costs in units of 1e-4 m²
         assert best < float(np.trace(cost))  # the order given was not already the best
+
+
+@pytest.mark.parametrize("resolution", [1.0, 3.0, 8.0])
+def test_plan_cells_is_the_plans_grid_without_planning(resolution):
+    """The cell count the check for a way sizes its region by, over random traps, 2-D and 3-D."""
+    for s in [random_trap(seed) for seed in range(6)] + ([enclosed(3)] if resolution > 1.0 else []):
+        s = s.with_changes(**{"guidance.resolution": resolution})
+        q = s.initial_state()[0]
+        assert s.compiled.plan_cells(q) == s.compiled.plan(q)["cells"]

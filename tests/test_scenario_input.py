@@ -418,3 +418,17 @@ def test_toml_marks_assumed_values_on_their_lines():
     assert "radius = 5.0 # [assumed]" in lines
     assert "[agents.grid] # [assumed]" in lines
     assert "alpha_o = 1.0 # [paper]" in lines
+
+
+def test_a_builtin_is_read_once_and_again_when_its_file_changes(tmp_path, monkeypatch):
+    import shoal.spec.scenario as spec
+
+    monkeypatch.setattr(spec, "BUILTIN_DIR", tmp_path)
+    path = tmp_path / "paper.toml"
+    path.write_text(PAPER_TEXT, encoding="utf-8")
+    first = Scenario.load("paper")
+    assert Scenario.load("paper") is first
+    path.write_text(PAPER_TEXT.replace("duration = 250.0", "duration = 125.0"), encoding="utf-8")
+    changed = Scenario.load("paper")
+    assert changed is not first and changed.integrator.duration == 125.0 and first.integrator.duration == 250.0
+    assert Scenario.load(str(path)) is not changed  # a file by path is read each time

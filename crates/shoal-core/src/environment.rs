@@ -919,6 +919,23 @@ mod tests {
     }
 
     #[test]
+    fn a_simulation_without_its_measures_moves_as_one_with_them() {
+        let (q, p) = ([0.0, 0.0, 1.0, 2.5], [1.0, 0.0, 0.5, 0.5]);
+        let mut measured = Simulation::new(world(), &q, &p).unwrap();
+        let mut unmeasured = Simulation::new(world(), &q, &p).unwrap();
+        unmeasured.skip_measures();
+        for _ in 0..100 {
+            let u = measured.controls().to_vec();
+            measured.step_with_controls(&u).unwrap();
+            unmeasured.step_with_controls(&u).unwrap();
+            assert_eq!(measured.positions(), unmeasured.positions());
+            assert_eq!(measured.velocities(), unmeasured.velocities());
+        }
+        assert!(measured.metrics().agents[1].path_length > 0.0);
+        assert_eq!(unmeasured.metrics().agents[1].path_length, 0.0);
+    }
+
+    #[test]
     fn the_laws_decision_is_carried_out_as_the_run_and_only_at_its_own_step() {
         let (q, p) = ([0.0, 0.0, 1.0, 2.5], [1.0, 0.0, 0.5, 0.5]);
         let mut run = Simulation::new(world(), &q, &p).unwrap();
