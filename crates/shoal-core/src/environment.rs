@@ -35,6 +35,9 @@
 //!   `velocity_jitter` (m/s), drawn counter-based from (seed, episode, agent): the same for any thread
 //!   count and any batch size. A start inside an obstacle or faster than the vehicle is drawn again.
 //!
+//! A world's simulation does not take the run's measures ([`Simulation::skip_measures`]): what an
+//! environment reports (clearances, collisions, arrivals, rewards) it measures itself, here.
+//!
 //! Every world is stepped on one thread (rayon spreads the worlds over the pool); nothing a world computes
 //! depends on another, so the results are the same bit for bit for any thread count.
 

@@ -279,7 +279,7 @@ class Scenario(SpecModel):
         """A built-in scenario by name, or a TOML file by path. Raises ScenarioError on bad input. A
         built-in is read and checked once in a process (a scenario never changes once validated): loaded
         again, while its file is unchanged, it is the same object."""
-        builtin = builtin_path(source, BUILTIN_DIR)
+        builtin = builtin_path(source, BUILTIN_DIR) if isinstance(source, str | Path) else None
         if builtin is not None:
             stat = builtin.stat()
             key = (str(builtin), stat.st_mtime_ns, stat.st_size)
