@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 from typing import Any
 
@@ -13,6 +14,11 @@ _PART = re.compile(r"([^.\[\]]+)|\[(\d+|\*)\]|(\.)")
 def split(key: str) -> list[str | int]:
     """The parts of a dotted key: ``"obstacles[2].radius"`` -> ``["obstacles", 2, "radius"]`` (``"*"`` for
     a ``[*]``). Raises ValueError for a key that is empty or malformed (``a..b``, ``a[x]``, ``a[``)."""
+    return list(_split(key))
+
+
+@functools.lru_cache(maxsize=4096)  # a scenario's checks read the same keys at every load
+def _split(key: str) -> tuple[str | int, ...]:
     parts: list[str | int] = []
     pos, dot_allowed, name_allowed = 0, False, True
     while pos < len(key):
@@ -37,7 +43,7 @@ def split(key: str) -> list[str | int]:
         pos = m.end()
     if not parts or name_allowed and key.endswith("."):
         raise ValueError(f"malformed key {key!r}" if key else "empty key")
-    return parts
+    return tuple(parts)
 
 
 def _walk(data: Any, parts: list[str | int], key: str) -> Any:
