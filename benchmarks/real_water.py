@@ -4,6 +4,7 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
     python benchmarks/real_water.py                   # 3 seeds of each REMUS world, 10 of each current world
     python benchmarks/real_water.py --seeds 10 --current-seeds 30 --sizes 5 10 20 50
     python benchmarks/real_water.py --cost-only
+    python benchmarks/real_water.py --seeds 3 --first-seed 3 --sizes 5 10 --methods filter --current-seeds 0 --no-cost
 
 **REMUS 100 fleets** (``paper-remus``'s vehicle, law and [guidance]; N AUVs at rest on a 7 m grid, a target
 250 m away in a random direction, its safe area derived from N, 2000 s):
@@ -19,7 +20,10 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
 Each world is flown three ways: ``filter`` (the scenario's [safety.filter], its defaults), ``orca``
 (``shoal compare``'s method) and ``law`` (no filter). A run succeeds when every AUV arrived and nothing
 collided (metrics.json's ``success``); a collision is any pair or obstacle contact over a step's motion.
-Prints a Markdown table per group: worlds, success, runs with a collision, and AUVs in.
+Prints a Markdown table per group: worlds, success, runs with a collision, AUVs in, and for the filter how
+often it acts, in % of the AUV-steps flown: it changed the law's command, and it relaxed its neighbour (or
+all) constraints. ``--first-seed``, ``--kinds`` and ``--no-cost`` fly other seeds, one kind of world, and
+skip the cost.
 
 **Cost**: a REMUS fleet of 10^3 on a 7 m grid, the paper's law, flown for a few steps with and without the
 filter, side by side in the same process: the ratio of the wall times (the filter's share of the step).
@@ -125,20 +129,27 @@ def flown(data: dict, method: str) -> dict:
         scenario = apply_method(scenario, "orca")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", shoal.CurrentWarning)  # a goal upstream: slower, and said so
-        return shoal.simulate(scenario).metrics
+        metrics = shoal.simulate(scenario).metrics
+    return metrics | {"steps": round(scenario.integrator.duration / scenario.integrator.dt)}
 
 
 def table(title: str, rows: dict) -> None:
     print(f"\n{title}\n")
-    print("| world | method | worlds | success | with a collision | AUVs in |")
-    print("|---|---|---|---|---|---|")
+    print("| world | method | worlds | success | with a collision | AUVs in | filter changes | relaxed |")
+    print("|---|---|---|---|---|---|---|---|")
     for (world, method), runs in rows.items():
         ok = sum(m["success"] for m in runs)
         hit = sum(m["collisions"] > 0 for m in runs)
         arrived = sum(m["arrived"] for m in runs)
         total = sum(m["n_agents"] for m in runs)
+        # How often the filter changed the command, and gave way (neighbour constraints relaxed), in % of
+        # the AUV-steps flown.
+        steps = sum(m["n_agents"] * m["steps"] for m in runs)
+        changed = sum(m["filter"]["adjusted_steps"] for m in runs if "filter" in m)
+        relaxed = sum(m["filter"]["neighbours_relaxed_steps"] + m["filter"]["all_relaxed_steps"] for m in runs if "filter" in m)
+        rates = (f"{100 * changed / steps:.1f} % | {100 * relaxed / steps:.2f} %" if method == "filter" else "— | —")
         print(f"| {world} | {method} | {len(runs)} | {ok}/{len(runs)} ({100 * ok / len(runs):.0f} %) | "
-              f"{hit} | {arrived}/{total} |")
+              f"{hit} | {arrived}/{total} | {rates} |", flush=True)
 
 
 def report_failures(label: str, m: dict) -> None:
@@ -173,7 +184,10 @@ def main() -> None:
     parser.add_argument("--current-seeds", type=int, default=10, help="current worlds per vehicle")
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 50])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--first-seed", type=int, default=0, help="the REMUS worlds' first seed")
+    parser.add_argument("--kinds", nargs="+", default=["field", "strait"], choices=["field", "strait"])
     parser.add_argument("--cost-only", action="store_true")
+    parser.add_argument("--no-cost", action="store_true", help="skip the cost at 10^3")
     args = parser.parse_args()
     if not args.cost_only:
         rows: dict = defaultdict(list)
@@ -183,18 +197,20 @@ def main() -> None:
                     m = flown(current_world(vehicle, seed), method)
                     report_failures(f"{vehicle} in a current, seed {seed}, {method}", m)
                     rows[(f"{vehicle}, current 0.8 top speed", method)].append(m)
-        table("Currents of 0.8 of the top speed (6 AUVs, 8 discs)", rows)
+        if rows:
+            table("Currents of 0.8 of the top speed (6 AUVs, 8 discs)", rows)
         rows = defaultdict(list)
-        for kind in ("field", "strait"):
+        for kind in args.kinds:
             for n in args.sizes:
-                for seed in range(args.seeds):
+                for seed in range(args.first_seed, args.first_seed + args.seeds):
                     data = remus_world(kind, n, seed)
                     for method in args.methods:
                         m = flown(data, method)
                         report_failures(f"REMUS {kind} N={n} seed {seed}, {method}", m)
                         rows[(f"REMUS {kind}, N = {n}", method)].append(m)
         table("REMUS 100 fleets", rows)
-    cost()
+    if not args.no_cost:
+        cost()
 
 
 if __name__ == "__main__":

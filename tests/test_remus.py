@@ -148,13 +148,15 @@ def runs() -> dict[str, shoal.Run]:
 
 
 @pytest.mark.parametrize("name", ["paper-remus", "paper-3d-remus"])
-def test_every_remus_arrives_without_touching_an_obstacle(runs, name):
+def test_every_remus_arrives_without_a_collision(runs, name):
     """What the built-ins achieve (docs/vehicles.md has the measures over several starts): every AUV in,
-    none in an obstacle. A REMUS cannot rest; arrived, it loiters on its slot of a ring about the target
-    (docs/safety.md)."""
+    none in an obstacle, no pair within the separation (in 3-D since the reference dives no faster than
+    the vehicle can, w_dive). A REMUS cannot rest; arrived, it loiters on its slot of a ring about the
+    target (docs/safety.md)."""
     m = runs[name].metrics
     assert m["all_arrived"], m["arrival_time_s"]
     assert m["min_clearance_m"] > 0.0 and m["collisions_with_obstacles"] == 0
+    assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
     speed = np.linalg.norm(runs[name].velocities, axis=-1)
     assert speed.max() < 1.9  # a REMUS 100 at 1525 rpm: 1.57 m/s straight and level; its 7 N of buoyancy add in a climb
 

@@ -1591,7 +1591,7 @@ def remus_autopilot(v: Mapping[str, float], eta: np.ndarray, nu: np.ndarray, ref
     component along the new heading by at most a_ref dt within [-u_astern, u_max] (u_max: the steady
     speed at n_max); it is kept within heading_leash of the vehicle's heading and leash of its surge speed. Its
     heading psi_r, turn rate r_r and speed change a_r over the step feed the autopilots. In 3-D the
-    reference vertical speed moves by the command's (F: down) part, within w_max and `leash` of the
+    reference vertical speed moves by the command's (F: down) part, within w_max up and w_dive down and `leash` of the
     vehicle's; the reference depth moves with it, within z_leash of the vehicle's. In 2-D the reference
     depth stays where the vehicle started.
 
@@ -1629,7 +1629,7 @@ def remus_autopilot(v: Mapping[str, float], eta: np.ndarray, nu: np.ndarray, ref
     accel_r = (speed_r - speed_old) / dt
     # vertical reference
     if dim == 3:
-        w_r = min(max(ref[3] + a[2] * dt, -v["w_max"]), v["w_max"])
+        w_r = min(max(ref[3] + a[2] * dt, -v["w_max"]), v["w_dive"])  # F: z down, a dive positive
         w_r = min(max(w_r, climb - v["leash"]), climb + v["leash"])
         z_r = ref[2] + w_r * dt
         z_r = min(max(z_r, eta[2] - v["z_leash"]), eta[2] + v["z_leash"])

@@ -185,11 +185,11 @@ impl Vehicle {
     /// - a surge-yaw vehicle brakes at its a_max along its heading, turns at turn_rate_max at any speed
     ///   (on the spot too, as its model does), climbs within a_max and depth_rate_max, at once;
     /// - a REMUS 100 brakes and turns as its guidance's reference does (a_ref, r_ref, within its top
-    ///   speed u_max and w_max vertically), its fins turning it only as it moves: its smallest turning
-    ///   radius is u_max/r_ref, below u_max its turn rate falls with its speed (the rudder's force goes
-    ///   as u²), and below steerage way u_fin it cannot steer at all (Prestero's hull is directionally
-    ///   unstable: slower, its heading wanders whatever its rudder does); its braking starts after the
-    ///   propeller's lag T_n.
+    ///   speed u_max and, vertically, the slower of its climb w_max and its dive w_dive), its fins
+    ///   turning it only as it moves: its smallest turning radius is u_max/r_ref, below u_max its turn
+    ///   rate falls with its speed (the rudder's force goes as u²), and below steerage way u_fin it
+    ///   cannot steer at all (Prestero's hull is directionally unstable: slower, its heading wanders
+    ///   whatever its rudder does); its braking starts after the propeller's lag T_n.
     pub fn capability(&self, dim: usize) -> Capability {
         match self {
             &Vehicle::DoubleIntegrator { v_max, a_max } => Capability {
@@ -241,7 +241,8 @@ impl Vehicle {
                             v.u_fin
                         },
                         climb: v.a_ref,
-                        climb_rate: v.w_max,
+                        // The slower of its climb and its dive: the filter's box is symmetric.
+                        climb_rate: v.w_max.min(v.w_dive),
                     }),
                 }
             }

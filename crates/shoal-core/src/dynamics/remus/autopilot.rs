@@ -9,8 +9,8 @@
 //! It is kept within `heading_leash` of the vehicle's heading and `leash` of its surge speed, so it
 //! never runs away from a vehicle that cannot follow. Its heading ψ_r, turn rate r_r and change of
 //! speed a_r (over the step) are the autopilots' set-points and feed-forward.
-//! In 3-D a reference vertical speed moves by u's vertical part (within w_max and `leash` of the
-//! vehicle's) and a reference depth with it (within `z_leash`); in 2-D the reference depth stays where
+//! In 3-D a reference vertical speed moves by u's vertical part (within w_max up and w_dive down, and
+//! `leash` of the vehicle's) and a reference depth with it (within `z_leash`); in 2-D the reference depth stays where
 //! the vehicle started.
 //!
 //! **Speed**: the surge set-point U_r = max(s_r, min(u_fin, |aim|) |sin e_ψ|) for a reference speed
@@ -79,7 +79,8 @@ impl<'a> Autopilot<'a> {
 
         // Vertical reference.
         if dim == 3 {
-            let w_r = (reference[3] + a[2] * dt).clamp(-v.w_max, v.w_max);
+            // F's z is down: a dive is positive.
+            let w_r = (reference[3] + a[2] * dt).clamp(-v.w_max, v.w_dive);
             let w_r = w_r.clamp(climb - v.leash, climb + v.leash);
             let z_r = (reference[2] + w_r * dt).clamp(eta[2] - v.z_leash, eta[2] + v.z_leash);
             reference[2] = z_r;

@@ -185,9 +185,9 @@ pub(crate) mod tests {
     /// One REMUS (Prestero's, 7 N light) started level at `speed`, 30 m deep, flown for `seconds` through
     /// [`Remus::step`] under the command a velocity-tracking law gives: it drives the guidance's
     /// reference (the commanded velocity) toward `speed` east and `climb` m/s up (world, z up) with a
-    /// 2 s time constant, as the swarm's laws do. Returns the world depth z (m) and vertical speed
-    /// (m/s) each second.
-    fn fly(speed: f64, climb: f64, seconds: f64) -> Vec<(f64, f64)> {
+    /// 2 s time constant, as the swarm's laws do. Returns the world depth z (m), vertical speed (m/s)
+    /// and the reference's vertical speed (m/s, what the swarm's law and filter read of it) each second.
+    fn fly(speed: f64, climb: f64, seconds: f64) -> Vec<(f64, f64, f64)> {
         let remus = Remus::new(&data_file()).unwrap();
         let dt = 0.05;
         let (mut q, mut p) = (Vector([0.0, 0.0, -30.0]), Vector([speed, 0.0, 0.0]));
@@ -201,7 +201,7 @@ pub(crate) mod tests {
             let u = (want - Remus::commanded_velocity::<3>(&body)) * 0.5;
             remus.step(&mut q, &mut p, &mut body, u, dt);
             if (k + 1) % per_second == 0 {
-                out.push((q.0[2], p.0[2]));
+                out.push((q.0[2], p.0[2], Remus::commanded_velocity::<3>(&body).0[2]));
             }
         }
         out
@@ -214,7 +214,7 @@ pub(crate) mod tests {
         // of buoyancy: without u_depth it sank about 5 cm/s at 1 m/s.
         for speed in [0.5, 0.9, 1.5] {
             let track = fly(speed, 0.0, 300.0);
-            for (t, &(z, _)) in track.iter().enumerate().skip(60) {
+            for (t, &(z, _, _)) in track.iter().enumerate().skip(60) {
                 assert!(
                     (z + 30.0).abs() < 1.0,
                     "{speed} m/s: z = {z} m at {} s",
@@ -228,7 +228,7 @@ pub(crate) mod tests {
     /// reference depth's leash) of where the commanded rate would have taken it.
     fn follows(speed: f64, climb: f64) {
         let track = fly(speed, climb, 100.0);
-        for (t, &(z, w)) in track.iter().enumerate().skip(40) {
+        for (t, &(z, w, _)) in track.iter().enumerate().skip(40) {
             let s = (t + 1) as f64;
             assert!(
                 (w - climb).abs() < 0.03,
@@ -264,6 +264,12 @@ pub(crate) mod tests {
         let track = fly(1.5, -0.3, 200.0);
         let mean = track[100..].iter().map(|x| x.1).sum::<f64>() / 100.0;
         assert!((-0.2..-0.17).contains(&mean), "w = {mean} m/s");
+        // Its reference, what the law and the filter read of it, dives no faster than that either
+        // (w_dive = 0.19 m/s): before, it claimed the 0.5 m/s of w_max, which the vehicle never made.
+        for &(_, w, w_r) in &track[100..] {
+            assert!(w_r >= -0.19 - 1e-12, "w_r = {w_r} m/s");
+            assert!((w - w_r).abs() < 0.03, "w = {w} m/s, w_r = {w_r} m/s");
+        }
     }
 
     #[test]

@@ -123,8 +123,8 @@ parameters! {
     delta_max: Positive,
     delta_rate_max: Positive,
     /// Guidance: the speed below which the fins are scheduled as at it (and the steerage way), the
-    /// reference's acceleration and turn-rate limits, the leashes, the largest vertical speed and pitch
-    /// set-point.
+    /// reference's acceleration and turn-rate limits, the leashes, the largest vertical speeds (up and
+    /// down) and pitch set-point.
     u_fin: Positive,
     /// In 3-D the lowest surge set-point (m/s): the stern planes trim the buoyancy only above a speed.
     u_depth: Positive,
@@ -134,6 +134,7 @@ parameters! {
     heading_leash: Positive,
     leash: Positive,
     w_max: Positive,
+    w_dive: Positive,
     z_leash: Positive,
     theta_max: Positive,
     /// Autopilot gains (docs/vehicles.md).
