@@ -127,7 +127,12 @@ def test_an_auv_with_a_bias_flies_its_course_in_a_turned_frame(vehicle, dim):
     if np.linalg.norm(nominal.positions[-1, 0] - target) < 1.0:  # the point models settle on the goal
         assert np.linalg.norm(biased.positions[-1, 0] - target) == pytest.approx(chord, rel=0.05)
         assert nominal.metrics["all_arrived"] and not biased.metrics["all_arrived"]
-    assert biased.metrics["navigation_error_final_m"] == pytest.approx(chord, rel=0.05)
+    # The estimate is the truth turned by β about the start: they end the chord at the AUV's final distance
+    # from the start apart (the goal's distance for one that settles there; a REMUS cannot rest, and ends
+    # wherever its drift near the goal has taken it).
+    reach = np.linalg.norm((biased.positions[-1, 0] - start)[:2])
+    assert biased.metrics["navigation_error_final_m"] == pytest.approx(2.0 * reach * math.sin(beta / 2.0), rel=0.05)
+    assert reach == pytest.approx(distance, rel=0.1)  # near its goal
 
 
 def passing_a_rock(navigation: dict | None) -> dict:

@@ -1591,8 +1591,8 @@ def remus_autopilot(v: Mapping[str, float], eta: np.ndarray, nu: np.ndarray, ref
     component along the new heading by at most a_ref dt within [-u_astern, u_max] (u_max: the steady
     speed at n_max); it is kept within heading_leash of the vehicle's heading and leash of its surge speed. Its
     heading psi_r, turn rate r_r and speed change a_r over the step feed the autopilots. In 3-D the
-    reference vertical speed moves by the command's (F: down) part, within w_max up and w_dive down and `leash` of the
-    vehicle's; the reference depth moves with it, within z_leash of the vehicle's. In 2-D the reference
+    reference vertical speed moves by the command's (F: down) part, within w_max up, w_dive down and
+    `leash` of the vehicle's; the reference depth moves with it, within z_leash of the vehicle's. In 2-D the reference
     depth stays where the vehicle started.
 
     Speed (thrust T, then n = n_ref sgn(T) sqrt(|T|/X_prop), in [-n_max, n_max]): the surge set-point
