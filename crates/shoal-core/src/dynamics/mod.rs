@@ -216,7 +216,6 @@ impl Vehicle {
                     surge: a_max,
                     turn_rate: turn_rate_max,
                     radius: 0.0,
-                    rates: None,
                     steerage: 0.0,
                     loiter: 0.0,
                     climb: a_max,
@@ -234,7 +233,6 @@ impl Vehicle {
                         surge: v.a_ref,
                         turn_rate: v.r_ref,
                         radius: remus.u_max / v.r_ref,
-                        rates: Some(remus.turn_rates),
                         steerage: 0.0,
                         // In 3-D no slower than it holds its depth (u_depth, see the autopilot).
                         loiter: if dim == 3 {

@@ -33,10 +33,6 @@ pub struct Heading {
     /// Its smallest turning radius (m), > 0 for a vehicle whose fins turn it only as it moves (the
     /// turn rate at speed s is then at most s/radius); 0 for one that turns at any speed, on the spot.
     pub radius: f64,
-    /// The turn rate (rad/s) it makes good at each speed (m/s), ascending, if its turn takes time to
-    /// start (a REMUS's yaw answers within a distance): read between them, toward none at rest, and
-    /// as at the last above it. None: `turn_rate` and `radius` alone.
-    pub rates: Option<[(f64, f64); 6]>,
     /// The speed (m/s) below which its fins cannot steer it (steerage way): it is not asked to turn
     /// slower than that; 0 for one that turns at any speed.
     pub steerage: f64,
@@ -55,18 +51,11 @@ impl Heading {
         if s < self.steerage {
             return 0.0;
         }
-        let mut rate = if self.radius > 0.0 {
+        let rate = if self.radius > 0.0 {
             self.turn_rate.min(s / self.radius)
         } else {
             self.turn_rate
         };
-        if let Some(rates) = &self.rates {
-            let k = rates.iter().position(|&(v, _)| v >= s).unwrap_or(rates.len() - 1);
-            let (v0, r0) = if k == 0 { (0.0, 0.0) } else { rates[k - 1] };
-            let (v1, r1) = rates[k];
-            let made_good = r0 + (r1 - r0) * ((s - v0) / (v1 - v0)).clamp(0.0, 1.0);
-            rate = rate.min(made_good);
-        }
         s * rate
     }
 }
@@ -201,7 +190,6 @@ mod tests {
                 surge: 0.1,
                 turn_rate: 0.3,
                 radius,
-                rates: None,
                 steerage: 0.0,
                 loiter: 0.0,
                 climb: 0.1,

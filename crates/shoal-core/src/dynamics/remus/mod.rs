@@ -34,51 +34,6 @@ pub use model::*;
 use crate::vector::Vector;
 
 impl Remus {
-    /// The heading change (rad) each second for `seconds` of a REMUS swimming straight and level at
-    /// `speed` with the revolutions that hold it, its rudder put hard over (δ_max, at its rate limit)
-    /// at t = 0, the revolutions kept and the depth held; and its speed (m/s) and yaw rate (rad/s) at
-    /// the end.
-    pub fn full_rudder(&self, speed: f64, seconds: usize) -> (Vec<f64>, f64, f64) {
-        let dt = 0.02;
-        let mut body = self
-            .initial_body(
-                0,
-                Vector([0.0, 0.0, -30.0]),
-                Vector([speed, 0.0, 0.0]),
-                Vector([1.0, 0.0, 0.0]),
-            )
-            .expect("within the top speed");
-        let n = body.act[0];
-        let (mut turned, mut last) = (vec![0.0], body.eta[5]);
-        let per_second = (1.0 / dt) as usize;
-        for k in 1..=seconds * per_second {
-            let mut command = Autopilot::new(self).command(&mut body, [0.0; 3], dt, 3);
-            command[0] = n;
-            command[1] = self.spec.delta_max;
-            body.act = actuate(&self.spec, &body.act, &command, dt);
-            self.rk4(&mut body.eta, &mut body.nu, &body.act, dt);
-            if k % per_second == 0 {
-                let total = turned.last().unwrap() + super::wrap(body.eta[5] - last).abs();
-                turned.push(total);
-                last = body.eta[5];
-            }
-        }
-        (turned, body.nu[0].hypot(body.nu[1]), body.nu[5].abs())
-    }
-
-    /// At speeds u_max·(k+1)/6, the mean turn rate (rad/s) over the time it takes to stop from there
-    /// at a_ref (at least 2 s) with full rudder from a straight course: what the fins make good while
-    /// the filter counts on braking, slow to start at low speed (the yaw answers within a distance,
-    /// not a time), not the steady rate u/R.
-    pub fn turn_rates(&self) -> [(f64, f64); 6] {
-        std::array::from_fn(|k| {
-            let speed = self.u_max * (k + 1) as f64 / 6.0;
-            let seconds = ((speed / self.spec.a_ref).round() as usize).max(2);
-            let (turned, _, _) = self.full_rudder(speed, seconds);
-            (speed, turned[seconds] / seconds as f64)
-        })
-    }
-
     /// One step of one REMUS under the command u (m/s², world): its position from q (north and east; the
     /// depth too in 3-D, so a current's drift added to q carries over), the autopilots, the actuators,
     /// then one Runge–Kutta step; q and p (world) written back.
@@ -227,6 +182,39 @@ pub(crate) mod tests {
         assert!((2.0 * speed / body.nu[5].abs() - 11.00).abs() < 0.05);
     }
 
+    /// The heading change (rad) each second for `seconds` of a REMUS swimming straight and level at
+    /// `speed` with the revolutions that hold it, its rudder put hard over (δ_max, at its rate limit)
+    /// at t = 0, the revolutions kept and the depth held; and its speed (m/s) and yaw rate (rad/s) at
+    /// the end.
+    fn full_rudder(remus: &Remus, speed: f64, seconds: usize) -> (Vec<f64>, f64, f64) {
+        let dt = 0.02;
+        let mut body = remus
+            .initial_body(
+                0,
+                Vector([0.0, 0.0, -30.0]),
+                Vector([speed, 0.0, 0.0]),
+                Vector([1.0, 0.0, 0.0]),
+            )
+            .expect("within the top speed");
+        let n = body.act[0];
+        let (mut turned, mut last) = (vec![0.0], body.eta[5]);
+        let per_second = (1.0 / dt) as usize;
+        for k in 1..=seconds * per_second {
+            let mut command = Autopilot::new(remus).command(&mut body, [0.0; 3], dt, 3);
+            command[0] = n;
+            command[1] = remus.spec.delta_max;
+            body.act = autopilot::actuate(&remus.spec, &body.act, &command, dt);
+            remus.rk4(&mut body.eta, &mut body.nu, &body.act, dt);
+            if k % per_second == 0 {
+                let total =
+                    turned.last().unwrap() + crate::dynamics::wrap(body.eta[5] - last).abs();
+                turned.push(total);
+                last = body.eta[5];
+            }
+        }
+        (turned, body.nu[0].hypot(body.nu[1]), body.nu[5].abs())
+    }
+
     #[test]
     fn full_rudder_turns_a_slow_remus_on_the_same_circle_but_much_later() {
         // The table of docs/safety.md ("How a REMUS turns"): printed with --nocapture.
@@ -234,8 +222,11 @@ pub(crate) mod tests {
         println!("| speed | 2 s | 4 s | 8 s | 90° after | steady speed | steady rate | radius |");
         let mut rows = Vec::new();
         for speed in [0.3, 0.5, 0.75, 1.0, 1.25, 1.5] {
-            let (turned, u, r) = remus.full_rudder(speed, 300);
-            let quarter = turned.iter().position(|&x| x >= std::f64::consts::FRAC_PI_2).unwrap();
+            let (turned, u, r) = full_rudder(&remus, speed, 300);
+            let quarter = turned
+                .iter()
+                .position(|&x| x >= std::f64::consts::FRAC_PI_2)
+                .unwrap();
             println!(
                 "| {speed} | {:.1}° | {:.1}° | {:.1}° | {quarter} s | {u:.3} | {:.2}°/s | {:.2} m |",
                 turned[2].to_degrees(),
@@ -253,15 +244,6 @@ pub(crate) mod tests {
         // 1.5 m/s in 4 s (58°), and the fixed radius's s/R would have turned it 44°.
         assert!(rows[1].1 < rows[5].0, "{rows:?}");
         assert!(rows[1].1 < 8.0 * 0.5 / (remus.u_max / remus.spec.r_ref));
-        // What the filter counts on: the rate made good over the time it takes to stop, growing with
-        // the speed and always below the fixed radius's s/R.
-        println!("{:?}", remus.turn_rates);
-        for w in remus.turn_rates.windows(2) {
-            assert!(w[0].1 < w[1].1);
-        }
-        for &(s, rate) in &remus.turn_rates {
-            assert!(rate < s / (remus.u_max / remus.spec.r_ref), "{s}: {rate}");
-        }
     }
 
     /// One REMUS (Prestero's, 7 N light) started level at `speed`, 30 m deep, flown for `seconds` through

@@ -180,9 +180,6 @@ pub struct Remus {
     pub lift: [f64; 8],
     /// The steady straight speed at n_max (m/s): the highest reference speed.
     pub u_max: f64,
-    /// The turn rate (rad/s) it makes good with full rudder from a straight course at each of the
-    /// speeds u_max·(k+1)/6, over the time it takes to stop from there (see [`Remus::turn_rates`]).
-    pub turn_rates: [(f64, f64); 6],
 }
 
 fn skew(a: [f64; 3]) -> [[f64; 3]; 3] {
@@ -388,7 +385,6 @@ impl Remus {
             inverse,
             lift,
             u_max: 0.0,
-            turn_rates: [(0.0, 0.0); 6],
         };
         remus.u_max = remus.trim_speed(v.n_max);
         if remus.u_max <= v.u_fin {
@@ -408,7 +404,6 @@ impl Remus {
                 "must be < π rad",
             ));
         }
-        remus.turn_rates = remus.turn_rates();
         Ok(remus)
     }
 
