@@ -223,6 +223,16 @@ def test_a_misspelt_builtin_is_named(capsys):
     assert info.value.suggestion == "paper-methods"
 
 
+@pytest.mark.parametrize("source", [5, None, b"paper", {"name": "paper"}])
+def test_a_source_that_is_not_a_name_or_path_is_a_scenario_error(source):
+    with pytest.raises(ScenarioError, match="a built-in name or a file path, not a value of type") as e:
+        Scenario.load(source)
+    assert e.value.value == source
+    assert ("Scenario.from_dict" in str(e.value)) == isinstance(source, dict)
+    with pytest.raises(ScenarioError, match="a sweep is loaded from a built-in name or a file path"):
+        Sweep.load(source)
+
+
 def test_validate_checks_every_file(tmp_path, capsys):
     bad1, bad2, good = tmp_path / "a.toml", tmp_path / "b.toml", tmp_path / "c.toml"
     bad1.write_text(PAPER_TEXT.replace("dt = 0.02", "dt = -1.0"), encoding="utf-8")

@@ -11,6 +11,7 @@ import os
 import re
 import sys
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +53,12 @@ def read_toml(source: str | Path, builtin_dir: Path, kind: str) -> tuple[Path, s
     """(path, text, data) of a built-in ``kind`` by name (a file in ``builtin_dir``) or of a TOML file by
     path. Raises ScenarioError naming the source when there is no such file (with the built-in name
     probably meant), it cannot be read, is larger than shoal.spec.limits.MAX_FILE_BYTES, is not UTF-8
-    or is not valid TOML."""
+    or is not valid TOML, or when ``source`` is not text or a path at all (a mapping is read by the
+    ``from_dict`` of the scenario or sweep)."""
+    if not isinstance(source, str | os.PathLike):
+        hint = f"; a mapping is read by {kind.capitalize()}.from_dict" if isinstance(source, Mapping) else ""
+        raise ScenarioError("command line", None, source,
+                            f"a {kind} is loaded from a built-in name or a file path, not a value of type {type(source).__name__}{hint}")
     check_text("command line", kind, str(source), what="the name")
     path = builtin_path(source, builtin_dir) or Path(source)
     if not _is_file(path):
