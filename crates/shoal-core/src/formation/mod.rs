@@ -79,6 +79,10 @@ pub struct Torpedo {
     pub look_ahead: f64,
     /// The fastest it is asked to turn (rad/s): half its turn rate.
     pub turn_rate: f64,
+    /// How fast (m/s) a slot moves in the frame while the slots change (forming at the start, a change
+    /// of shape, a loss): half the way from the cruising speed to the nearer end of the speed range,
+    /// so a slot moving at the reference's speed and this much more or less stays within it.
+    pub reshape_speed: f64,
 }
 
 impl<const D: usize> FormationLaw<D> {
@@ -134,6 +138,7 @@ impl<const D: usize> FormationLaw<D> {
                     reference_slowest: 0.8 * speed,
                     look_ahead: (2.0 * COURSE_TIME * fastest).max(2.0 * radius),
                     turn_rate: 0.5 * rate,
+                    reshape_speed: 0.5 * (speed - slowest).min(fastest - speed),
                 })
             }
             None => None,
@@ -158,16 +163,48 @@ impl<const D: usize> FormationLaw<D> {
         let Some(t) = &self.torpedo else {
             return 0.0;
         };
-        // A fifth of the speed range kept in hand at each end, for the AUVs to make up the errors of
-        // the turn's start and end (a REMUS changes its speed at 0.1 m/s²).
-        let (lo, hi) = (
-            t.slowest + 0.2 * (self.speed - t.slowest),
-            t.fastest - 0.2 * (t.fastest - self.speed),
-        );
+        let (lo, hi) = self.in_hand(t);
         let rho = shape::radius(o);
         (rho + 2.0 * t.radius)
             .max(rho * t.reference_slowest / (t.reference_slowest - lo).max(1e-9))
             .max(rho * self.speed / (hi - self.speed).max(1e-9))
+    }
+
+    /// The speeds (m/s) a torpedo's slots keep to: its speed range with a fifth of the way to the
+    /// cruising speed kept in hand at each end, for the AUVs to make up the errors of a turn's start
+    /// and end (a REMUS changes its speed at 0.1 m/s²).
+    fn in_hand(&self, t: &Torpedo) -> (f64, f64) {
+        (
+            t.slowest + 0.2 * (self.speed - t.slowest),
+            t.fastest - 0.2 * (t.fastest - self.speed),
+        )
+    }
+
+    /// The fastest (rad/s) a torpedo formation's frame may turn with its reference point at `v` (m/s),
+    /// its slots at most `rho` (m) from it and moving in the frame at up to `moving` (m/s): a slot
+    /// moves at v ± ω ρ ± `moving`, kept within [`FormationLaw::in_hand`]'s speeds (while the slots
+    /// move, within the speed range itself: their move takes what is kept in hand), and turns on a
+    /// circle of radius at least v/ω − ρ, kept at least twice the turning radius. Turned no faster,
+    /// the frame lags a way that bends more sharply, rather than ask a slot for a speed or a turn its
+    /// AUV cannot make.
+    fn torpedo_turn_rate(&self, t: &Torpedo, v: f64, rho: f64, moving: f64) -> f64 {
+        let (lo, hi) = if moving > 0.0 {
+            (t.slowest, t.fastest)
+        } else {
+            self.in_hand(t)
+        };
+        let by_speed = if rho > 0.0 {
+            (v - moving - lo).min(hi - moving - v) / rho
+        } else {
+            f64::INFINITY
+        };
+        by_speed.min(v / (rho + 2.0 * t.radius)).max(0.0)
+    }
+
+    /// Whether the reference point flies on past its last waypoint: a torpedo formation behind a virtual
+    /// leader (its AUVs cannot rest).
+    pub fn flies_on(&self) -> bool {
+        self.torpedo.is_some() && self.spec.leader.is_none()
     }
 
     /// How far (m) an AUV looks for neighbours: 1.5 spacings (consensus and separation).
@@ -254,6 +291,12 @@ pub struct Formation<const D: usize> {
     report: Report,
     /// Whether the reference flies on past the last waypoint (torpedoes behind a virtual leader).
     flies_on: bool,
+    /// A torpedo formation's slots while they change: each slot's offset when the change began (empty
+    /// when no change is under way), when it began and how long it takes (s), and how far through it
+    /// they are (0 to 1). Each slot moves in the frame from there to its own offset at a steady rate.
+    from: Vec<Vector<D>>,
+    change: (f64, f64),
+    blend: f64,
 }
 
 impl<const D: usize> Formation<D> {
@@ -366,7 +409,10 @@ impl<const D: usize> Formation<D> {
             pattern,
             sum_squares: 0.0,
             counted: 0,
-            flies_on: law.torpedo.is_some() && spec.leader.is_none(),
+            flies_on: law.flies_on(),
+            from: Vec::new(),
+            change: (0.0, 0.0),
+            blend: 1.0,
             report: Report {
                 formed_time: f64::NAN,
                 tolerance: spec.tolerance(),
@@ -410,12 +456,50 @@ impl<const D: usize> Formation<D> {
         self.slot_of[i].is_some()
     }
 
+    /// Slot k's offset in the frame now (m): its shape's, or on its way there while a torpedo's slots
+    /// change.
+    fn slot_offset(&self, k: usize) -> Vector<D> {
+        match self.from.get(k) {
+            Some(&a) => a + (self.offsets[k] - a) * self.blend,
+            None => self.offsets[k],
+        }
+    }
+
+    /// How fast (m/s) slot k moves in the frame while a torpedo's slots change.
+    fn slot_drift(&self, k: usize) -> Option<Vector<D>> {
+        self.from
+            .get(k)
+            .map(|&a| (self.offsets[k] - a) * (1.0 / self.change.1))
+    }
+
     /// Lays out the shape in force for the AUVs that keep a slot and assigns them to its slots (the
     /// leader to the foremost one, nearest the middle).
+    ///
+    /// A torpedo's slots do not jump: they are assigned from where each AUV's slot is now (at the
+    /// start, from where the AUV is), and each moves from there to its new offset in the frame at
+    /// [`Torpedo::reshape_speed`], all of them together, so that on CAPT's assignment their ways in
+    /// the frame do not cross (Turpin, Michael & Kumar 2014: synchronised straight ways under the
+    /// least sum of squares keep apart).
     fn assign(&mut self, law: &FormationLaw<D>, q: &[Vector<D>], t: f64) -> Result<()> {
         let spec = &law.spec;
         let active: Vec<usize> = (0..q.len()).filter(|&i| self.keeps_slot(i)).collect();
         let layer_spacing = spec.layer_spacing.unwrap_or(self.spacing);
+        // Where each AUV's slot is now (m), a torpedo's changes from (at the start: the AUV itself).
+        let now: Vec<Vector<D>> = match &law.torpedo {
+            Some(_) if !self.offsets.is_empty() => {
+                let origin = match spec.leader.and_then(|l| self.slot_of[l].map(|k| (l, k))) {
+                    Some((l, k)) => q[l] - self.turn.apply(self.slot_offset(k)),
+                    None => self.reference,
+                };
+                (0..q.len())
+                    .map(|i| match self.slot_of[i] {
+                        Some(k) => origin + self.turn.apply(self.slot_offset(k)),
+                        None => q[i],
+                    })
+                    .collect()
+            }
+            _ => q.to_vec(),
+        };
         self.offsets = offsets(
             self.shape,
             self.spacing,
@@ -443,7 +527,7 @@ impl<const D: usize> Formation<D> {
             .iter()
             .map(|&k| origin + self.turn.apply(self.offsets[k]))
             .collect();
-        let from: Vec<Vector<D>> = followers.iter().map(|&i| q[i]).collect();
+        let from: Vec<Vector<D>> = followers.iter().map(|&i| now[i]).collect();
         let order = if from.is_empty() {
             Vec::new()
         } else {
@@ -454,6 +538,25 @@ impl<const D: usize> Formation<D> {
         }
         if let (Some(l), Some(k)) = (spec.leader, leader_slot) {
             self.slot_of[l] = Some(k);
+        }
+        if let Some(torpedo) = &law.torpedo {
+            // Each slot from where its AUV's slot was (the leader's and any slot without an AUV: its own).
+            self.from = self.offsets.clone();
+            for (&at, &k) in from.iter().zip(&order) {
+                self.from[free[k]] = self.turn.undo(at - origin);
+            }
+            let farthest = self
+                .from
+                .iter()
+                .zip(&self.offsets)
+                .map(|(&a, &b)| (b - a).norm())
+                .fold(0.0, f64::max);
+            self.change = (t, farthest / torpedo.reshape_speed);
+            self.blend = 0.0;
+            if farthest <= 1e-9 {
+                self.from.clear();
+                self.blend = 1.0;
+            }
         }
         self.report.assignments.push(t);
         Ok(())
@@ -518,33 +621,45 @@ impl<const D: usize> Formation<D> {
         if changed {
             self.assign(law, q, t)?;
         }
+        if !self.from.is_empty() {
+            self.blend = ((t - self.change.0) / self.change.1).min(1.0);
+            if self.blend >= 1.0 {
+                self.from.clear();
+            }
+        }
         // The frame's origin and velocity: the virtual leader's, or where the leading AUV is.
         let drift = |i: usize| current.map_or(Vector::ZERO, |c| c.velocity(q[i], t));
         let (origin, origin_velocity) = match spec.leader {
             Some(l) => {
                 let k = self.slot_of[l].expect("the leader keeps its slot");
-                (q[l] - self.turn.apply(self.offsets[k]), p[l] + drift(l))
+                (q[l] - self.turn.apply(self.slot_offset(k)), p[l] + drift(l))
             }
             None => (self.reference, Vector::ZERO),
         };
         // Slot errors before the reference moves on: of every AUV for the measures, of the followers
-        // for the speed.
+        // for the speed. While a torpedo's slots change, the speed is the slots' to set and the measures
+        // are taken from the shape's own slots.
         let (mut worst, mut e_max, mut sum, mut count) = (0.0f64, 0.0f64, 0.0, 0usize);
         for (i, &qi) in q.iter().enumerate() {
-            self.slots[i] = match self.slot_of[i] {
-                Some(k) if Some(i) == spec.leader => {
-                    self.reference + self.turn.apply(self.offsets[k])
-                }
-                Some(k) => origin + self.turn.apply(self.offsets[k]),
+            let (slot, shaped) = match self.slot_of[i] {
+                Some(k) if Some(i) == spec.leader => (
+                    self.reference + self.turn.apply(self.slot_offset(k)),
+                    self.reference + self.turn.apply(self.offsets[k]),
+                ),
+                Some(k) => (
+                    origin + self.turn.apply(self.slot_offset(k)),
+                    origin + self.turn.apply(self.offsets[k]),
+                ),
                 None => {
                     self.slots[i] = self.hold[i];
                     continue;
                 }
             };
-            let e = (qi - self.slots[i]).norm();
+            self.slots[i] = slot;
+            let e = (qi - shaped).norm();
             worst = worst.max(e);
             if Some(i) != spec.leader {
-                e_max = e_max.max(e);
+                e_max = e_max.max((qi - slot).norm());
             }
             sum += e * e;
             count += 1;
@@ -561,12 +676,28 @@ impl<const D: usize> Formation<D> {
         // The virtual leader's speed and turn for the step ahead.
         let tolerance = spec.tolerance();
         let v0 = law.speed;
-        let turn_rate = v0 / shape::radius(&self.offsets).max(self.spacing);
         let mut v = v0 * tolerance / tolerance.max(e_max);
         if let Some(t) = &law.torpedo {
-            // Never so slow that a slot's AUV could not steer behind it.
-            v = v.max(t.reference_slowest);
+            // Never so slow that a slot's AUV could not steer behind it; while the slots change, at
+            // the cruising speed their change is reckoned at.
+            v = if self.from.is_empty() {
+                v.max(t.reference_slowest)
+            } else {
+                v0
+            };
         }
+        // How fast the frame may turn with the reference at `v`: a point mass's outer slots at most
+        // twice v₀; a torpedo's slots within its speeds and turns (with the slots' own way in the frame
+        // while they change).
+        let rho = shape::radius(&self.offsets).max(shape::radius(&self.from));
+        let moving = (0..self.from.len())
+            .filter_map(|k| self.slot_drift(k))
+            .map(|d| d.norm())
+            .fold(0.0, f64::max);
+        let turn_rate = |v: f64| match &law.torpedo {
+            Some(t) => law.torpedo_turn_rate(t, v, rho, moving),
+            None => v0 / shape::radius(&self.offsets).max(self.spacing),
+        };
         let mut omega = 0.0;
         // Past the waypoints it reaches on this step.
         while self.next < self.waypoints.len()
@@ -577,8 +708,13 @@ impl<const D: usize> Formation<D> {
         if let Some(&w) = self.waypoints.get(self.next) {
             if let Some(want) = heading_to(self.reference, w) {
                 let error = wrap(want - self.yaw);
-                omega = (error / dt).clamp(-turn_rate, turn_rate);
                 v *= error.cos().max(0.0);
+                if let Some(t) = &law.torpedo {
+                    // Its slots cannot stop: the frame turns on the way rather than the reference waiting for it.
+                    v = v.max(t.reference_slowest);
+                }
+                let rate = turn_rate(v);
+                omega = (error / dt).clamp(-rate, rate);
             }
             let to = w - self.reference;
             let d = to.norm();
@@ -615,7 +751,8 @@ impl<const D: usize> Formation<D> {
                 // A planned way's last piece may be short: the frame turns on to the heading its AUVs'
                 // arrival is measured at (see `final_slots`).
                 let error = wrap(self.final_turn.s.atan2(self.final_turn.c) - self.yaw);
-                omega = (error / dt).clamp(-turn_rate, turn_rate);
+                let rate = turn_rate(v.norm());
+                omega = (error / dt).clamp(-rate, rate);
             }
             self.set_slot_velocities(v, omega, Vector::ZERO, spec.leader);
         }
@@ -656,9 +793,14 @@ impl<const D: usize> Formation<D> {
                 o.iter().map(|v| v.0[0]).fold(0.0, f64::max)
                     - o.iter().map(|v| v.0[0]).fold(0.0, f64::min)
             };
+            // A torpedo's slots take time to change: ahead also by the way the reference flies while
+            // they move from one shape to the other at most.
+            let changing = law.torpedo.as_ref().map_or(0.0, |t| {
+                law.speed * (shape::radius(&o) + shape::radius(&narrow)) / t.reshape_speed
+            });
             let reach = (
                 length(&o).max(length(&narrow)) + spacing,
-                width(&o) + 2.0 * spacing,
+                width(&o) + 2.0 * spacing + changing,
             );
             self.fitting = Some(((shape, spacing, active), o, reach));
         }
@@ -675,10 +817,10 @@ impl<const D: usize> Formation<D> {
                 })
             };
             return self
-                .along_track(behind, 0.5 * spacing)
+                .along(true, behind, 0.5 * spacing)
                 .into_iter()
-                .all(fits)
-                && self.along_way(ahead, 0.5 * spacing).into_iter().all(fits);
+                .chain(self.along(false, ahead, 0.5 * spacing))
+                .all(fits);
         }
         let mut forward = Vector::ZERO;
         (forward.0[0], forward.0[1]) = (self.turn.c, self.turn.s);
@@ -693,56 +835,26 @@ impl<const D: usize> Formation<D> {
         })
     }
 
-    /// Points (m) on the reference point's track, every `every` m back to `reach` m behind it, each with
-    /// the track's heading there (the frame's where the track has not yet moved).
-    fn along_track(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
-        // Read back from the latest point only as far as `reach`.
-        let mut track = self
-            .report
-            .reference
-            .chunks_exact(D)
-            .rev()
-            .map(Vector::from_slice);
-        let mut out = vec![(self.reference, self.turn)];
-        let Some(mut at) = track.next() else {
-            return out;
-        };
-        let (mut walked, mut next, mut turn) = (0.0, every, self.turn);
-        for back in track {
-            let piece = (at - back).norm();
-            if let Some(yaw) = heading_to(back, at) {
-                turn = Turn::by(yaw);
-            }
-            while next <= walked + piece && next <= reach {
-                out.push((at + (back - at) * ((next - walked) / piece), turn));
-                next += every;
-            }
-            walked += piece;
-            at = back;
-            if walked > reach {
-                break;
-            }
-        }
-        out
-    }
-
-    /// Points (m) on the way ahead (to the next waypoints), every `every` m up to `reach` m, each with
-    /// the heading of its piece of the way.
-    fn along_way(&self, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
+    /// Points (m) on the reference point's track behind it (`behind`, from the reference point itself)
+    /// or on its way ahead to the next waypoints, every `every` m up to `reach` m, each with the heading
+    /// of its piece of the way (the frame's where the way has not yet moved).
+    fn along(&self, behind: bool, reach: f64, every: f64) -> Vec<(Vector<D>, Turn)> {
         let mut out = Vec::new();
-        let (mut from, mut walked, mut next) = (self.reference, 0.0, every);
-        for &to in &self.waypoints[self.next.min(self.waypoints.len())..] {
-            let piece = (to - from).norm();
-            let turn = heading_to(from, to).map_or(self.turn, Turn::by);
-            while next <= walked + piece && next <= reach {
-                out.push((from + (to - from) * ((next - walked) / piece), turn));
-                next += every;
+        if behind {
+            out.push((self.reference, self.turn));
+            // Read back from the latest point (where the reference is) only as far as `reach`.
+            let mut track = self
+                .report
+                .reference
+                .chunks_exact(D)
+                .rev()
+                .map(Vector::from_slice);
+            if let Some(at) = track.next() {
+                walk(at, self.turn, track, true, reach, every, &mut out);
             }
-            walked += piece;
-            from = to;
-            if walked > reach {
-                break;
-            }
+        } else {
+            let ahead = self.waypoints[self.next.min(self.waypoints.len())..].iter();
+            walk(self.reference, self.turn, ahead.copied(), false, reach, every, &mut out);
         }
         out
     }
@@ -761,11 +873,14 @@ impl<const D: usize> Formation<D> {
                 None => Vector::ZERO,
                 Some(_) if Some(i) == leader => leading,
                 Some(k) => {
-                    let o = self.turn.apply(self.offsets[k]);
+                    let o = self.turn.apply(self.slot_offset(k));
                     let mut turn = Vector::ZERO;
                     turn.0[0] = -omega * o.0[1];
                     turn.0[1] = omega * o.0[0];
-                    velocity + turn
+                    match self.slot_drift(k) {
+                        Some(d) => velocity + turn + self.turn.apply(d),
+                        None => velocity + turn,
+                    }
                 }
             };
         }
@@ -975,6 +1090,37 @@ fn fillet<const D: usize>(way: &[Vector<D>], radius: f64) -> Vec<Vector<D>> {
     }
     out.push(way[way.len() - 1]);
     out
+}
+
+/// Points (m) along the way from `from` through `points`, every `every` m up to `reach` m, each with the
+/// heading its piece of the way is flown in (`backward`: the points are older, the way flown toward
+/// `from`), pushed on `out`; `turn` where no piece has a heading yet.
+fn walk<const D: usize>(
+    mut from: Vector<D>,
+    mut turn: Turn,
+    points: impl Iterator<Item = Vector<D>>,
+    backward: bool,
+    reach: f64,
+    every: f64,
+    out: &mut Vec<(Vector<D>, Turn)>,
+) {
+    let (mut walked, mut next) = (0.0, every);
+    for to in points {
+        let piece = (to - from).norm();
+        let (a, b) = if backward { (to, from) } else { (from, to) };
+        if let Some(yaw) = heading_to(a, b) {
+            turn = Turn::by(yaw);
+        }
+        while next <= walked + piece && next <= reach {
+            out.push((from + (to - from) * ((next - walked) / piece), turn));
+            next += every;
+        }
+        walked += piece;
+        from = to;
+        if walked > reach {
+            break;
+        }
+    }
 }
 
 /// The heading (rad) from `a` to `b` in the horizontal plane; None if `b` is straight above or at `a`.

@@ -131,6 +131,15 @@ impl Turn {
         w.0[1] = self.s * o.0[0] + self.c * o.0[1];
         w
     }
+
+    /// The offset in the frame of `w` in the world: the inverse of [`Turn::apply`].
+    #[inline]
+    pub fn undo<const D: usize>(self, w: Vector<D>) -> Vector<D> {
+        let mut o = w;
+        o.0[0] = self.c * w.0[0] + self.s * w.0[1];
+        o.0[1] = -self.s * w.0[0] + self.c * w.0[1];
+        o
+    }
 }
 
 #[cfg(test)]

@@ -255,6 +255,7 @@ impl SurveySpec {
         let mut forward = lines.first().map_or(true, |&(_, x0, x1)| {
             (start[0] - x0).abs() <= (start[0] - x1).abs()
         });
+        let lines = skipping(lines, pass, turn);
         let mut out: Vec<[f64; 2]> = Vec::new();
         for k in 0..lines.len() {
             let (y, mut x0, mut x1) = lines[k];
@@ -281,7 +282,19 @@ impl SurveySpec {
                 let side = if forward { -1.0 } else { 1.0 };
                 let up = if y > last[1] { 1.0 } else { -1.0 };
                 let radius = (y - last[1]).abs() / 2.0;
-                if radius >= turn {
+                if turn > 0.0 && radius > turn {
+                    // Lines farther apart than the turn's diameter: a quarter circle of radius `turn`
+                    // out of the last line, straight across, and a quarter circle into this one.
+                    for (centre, first) in [(last[1] + up * turn, 0.0), (y - up * turn, 0.5)] {
+                        for j in 0..=TURN_POINTS / 2 {
+                            let phi = std::f64::consts::PI * (first + j as f64 / TURN_POINTS as f64);
+                            if (first == 0.0 && j == 0) || (first > 0.0 && j == TURN_POINTS / 2) {
+                                continue; // the lines' own ends
+                            }
+                            out.push([a0 + side * turn * phi.sin(), centre - up * turn * phi.cos()]);
+                        }
+                    }
+                } else if radius >= turn {
                     // The half circle from the last line's end to this line's start.
                     let centre = [a0, (last[1] + y) / 2.0];
                     for j in 1..TURN_POINTS {
@@ -314,6 +327,33 @@ impl SurveySpec {
             })
             .collect()
     }
+}
+
+/// `lines` (each as (across, start, end), in order across the area) in the order they are flown: one
+/// after the other where a pass is at least the turn's diameter 2·`turn` (m); otherwise each time the
+/// nearest line not yet flown that is at least that far across (skipping lines, as a vehicle that
+/// cannot turn tightly surveys), or the nearest if none is, so that few turns need a bulb.
+fn skipping(lines: Vec<(f64, f64, f64)>, pass: f64, turn: f64) -> Vec<(f64, f64, f64)> {
+    if pass >= 2.0 * turn || lines.len() < 3 {
+        return lines;
+    }
+    let apart = (2.0 * turn / pass).ceil() as usize;
+    let mut left: Vec<usize> = (1..lines.len()).collect();
+    let mut order = vec![0];
+    while !left.is_empty() {
+        let at = *order.last().expect("a line flown");
+        let gap = |k: usize| k.abs_diff(at);
+        let pick = left
+            .iter()
+            .enumerate()
+            .filter(|&(_, &k)| gap(k) >= apart)
+            .min_by_key(|&(_, &k)| (gap(k), k))
+            .or_else(|| left.iter().enumerate().min_by_key(|&(_, &k)| (gap(k), k)))
+            .map(|(j, _)| j)
+            .expect("a line left");
+        order.push(left.remove(pick));
+    }
+    order.into_iter().map(|k| lines[k]).collect()
 }
 
 /// The points of a bulb (omega) turn from a line's end at (0, 0), heading +u, to the next line's start

@@ -94,6 +94,12 @@ pub(super) fn arrival<const D: usize>(
     i: usize,
     t: f64,
 ) -> (f64, Option<Vector<D>>) {
+    if w.formation.as_ref().is_some_and(|f| f.flies_on()) {
+        // A torpedo formation flies on past its last waypoint, its AUVs keeping their slots: none
+        // rests or loiters on the ring there (it would leave its slot, and the ring's AUVs meet the
+        // formation's).
+        return (f64::INFINITY, None);
+    }
     let d = (q - goal).norm();
     match ring {
         Some(r) if d <= w.safe_radius => {
