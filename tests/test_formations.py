@@ -349,6 +349,27 @@ def test_remus_vehicles_survey_line_abreast_and_keep_their_slots():
     assert m["slot_error_rms_m"] < 5.0 and m["time_in_formation_fraction"] > 0.5
 
 
+@pytest.mark.parametrize("safety", [False, True])
+def test_a_remus_line_abreast_forms_and_rounds_a_waypoint_turn_in_its_slots(safety):
+    """Five REMUS 100s line abreast from a grid, round the route's 72° turn among the paper's discs, with
+    and without the safety filter: they form by moving their slots out of the grid together (not by
+    each turning for a slot laid out elsewhere), the frame turns no faster than the outer and inner
+    slots' speeds and turns allow, and past the last waypoint they fly on in their slots (none is
+    taken onto the filter's arrival ring). No collision, and the slots held to within the tolerance
+    (2.5 m) in RMS and 20 m at worst once formed."""
+    tables = {"vehicle": {"type": "remus100", "hull_radius": 0.8}}
+    if safety:
+        tables["safety"] = {"filter": {}}
+    run = shoal.simulate(scenario({"shape": "line_abreast", "spacing": 10.0, "waypoints": ROUTE}, n=5,
+                                  duration=900.0, **tables))
+    m = run.metrics
+    assert m["collisions"] == 0 and m["formation_finished"]
+    assert m["formed_time_s"] is not None and m["formed_time_s"] < 150.0
+    assert m["slot_error_rms_m"] < m["formation_tolerance_m"] and m["slot_error_max_m"] < 20.0
+    # Flown on past the last waypoint with the slots (at 900 s the reference is well past it).
+    assert run.series["slot_error_rms_m"][-1] < m["formation_tolerance_m"]
+
+
 @pytest.mark.parametrize("speed, words", [(0.2, r"must be above 0\.392"), (1.5, r"at most 1\.412")])
 def test_a_remus_formation_speed_outside_its_range_is_refused(speed, words):
     data = remus_survey(3, [[120.0, 230.0], [240.0, 230.0], [240.0, 320.0]], 10.0).to_dict()

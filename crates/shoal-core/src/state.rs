@@ -114,7 +114,11 @@ impl<const D: usize> State<D> {
         let formation = world
             .formation
             .as_ref()
-            .map(|f| Formation::new(f, &q, target, world.dt, &obstacles))
+            .map(|f| match world.planned.get().filter(|(at, _)| *at == q) {
+                // Its legs planned when its start was checked.
+                Some((_, planned)) => Ok(planned.clone()),
+                None => Formation::new(f, &q, target, world.dt, &obstacles),
+            })
             .transpose()?;
         if let (Some(f), Some(law)) = (&formation, &world.formation) {
             f.final_slots(law.spec.leader, &mut goals);

@@ -134,6 +134,9 @@ pub struct World<const D: usize> {
     pub interaction_range: f64,
     /// The formation and its law, if the world keeps one.
     pub formation: Option<FormationLaw<D>>,
+    /// A formation with guidance as made when its start was checked (its legs planned), with the
+    /// positions it was made for: the run's start from them takes it rather than plan the legs again.
+    pub(crate) planned: std::sync::OnceLock<(Vec<Vector<D>>, crate::formation::Formation<D>)>,
 }
 
 impl<const D: usize> World<D> {
@@ -277,6 +280,7 @@ impl<const D: usize> World<D> {
             obstacles: Obstacles::new(obstacles, &reach),
             interaction_range,
             formation,
+            planned: std::sync::OnceLock::new(),
         })
     }
 
@@ -361,12 +365,18 @@ impl<const D: usize> World<D> {
     }
 
     /// As [`World::check_state`], and a formation's legs planned with guidance, so that a leg it cannot
-    /// fly is refused before the run (the run's start plans them again).
+    /// fly is refused before the run (kept for the run's start from `q`, which takes it).
     pub fn check_start(&self, q: &[Vector<D>], p: &[Vector<D>]) -> Result<()> {
         self.check_state(q, p)?;
         if let Some(f) = self.formation.as_ref().filter(|f| f.guidance.is_some()) {
+            if self.planned.get().is_some_and(|(at, _)| at == q) {
+                return Ok(());
+            }
             let obstacles = self.obstacles_at(0.0);
-            crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
+            let formation =
+                crate::formation::Formation::new(f, q, self.law.target(), self.dt, &obstacles)?;
+            // The first start checked is kept (a world is checked once, for the start it runs from).
+            let _ = self.planned.set((q.to_vec(), formation));
         }
         Ok(())
     }

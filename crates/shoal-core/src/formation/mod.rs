@@ -854,7 +854,15 @@ impl<const D: usize> Formation<D> {
             }
         } else {
             let ahead = self.waypoints[self.next.min(self.waypoints.len())..].iter();
-            walk(self.reference, self.turn, ahead.copied(), false, reach, every, &mut out);
+            walk(
+                self.reference,
+                self.turn,
+                ahead.copied(),
+                false,
+                reach,
+                every,
+                &mut out,
+            );
         }
         out
     }

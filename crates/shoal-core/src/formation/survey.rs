@@ -287,11 +287,15 @@ impl SurveySpec {
                     // out of the last line, straight across, and a quarter circle into this one.
                     for (centre, first) in [(last[1] + up * turn, 0.0), (y - up * turn, 0.5)] {
                         for j in 0..=TURN_POINTS / 2 {
-                            let phi = std::f64::consts::PI * (first + j as f64 / TURN_POINTS as f64);
+                            let phi =
+                                std::f64::consts::PI * (first + j as f64 / TURN_POINTS as f64);
                             if (first == 0.0 && j == 0) || (first > 0.0 && j == TURN_POINTS / 2) {
                                 continue; // the lines' own ends
                             }
-                            out.push([a0 + side * turn * phi.sin(), centre - up * turn * phi.cos()]);
+                            out.push([
+                                a0 + side * turn * phi.sin(),
+                                centre - up * turn * phi.cos(),
+                            ]);
                         }
                     }
                 } else if radius >= turn {
@@ -720,6 +724,44 @@ mod tests {
         assert_eq!(on_lines(&tight), on_lines(&wide));
         let reach = wide.iter().map(|v| v.0[0]).fold(0.0, f64::max);
         assert!(reach > 105.0 + 50.0, "{reach}");
+    }
+
+    /// With a turn radius wider than half the pass and lines enough, the lines are flown skipping the
+    /// ones between, each the next at least the turn's diameter across, joined by turns of the radius
+    /// asked (quarter circles and a straight across) that reach no farther than it past the lines' ends:
+    /// no bulb. Every line is flown once.
+    #[test]
+    fn a_lawnmower_for_a_wide_turn_skips_lines() {
+        let s = square(400.0);
+        let w = s.lawnmower::<2>(40.0, 50.0, Vector([-10.0, -10.0]), 0.0);
+        let lines: Vec<f64> = w
+            .iter()
+            .filter(|v| (v.0[0] + 5.0).abs() < 1e-9)
+            .map(|v| v.0[1])
+            .collect();
+        let mut sorted = lines.clone();
+        sorted.sort_by(f64::total_cmp);
+        let expected: Vec<f64> = (0..10).map(|k| 20.0 + 40.0 * k as f64).collect();
+        assert_eq!(sorted, expected, "{lines:?}");
+        for pair in lines.windows(2) {
+            assert!((pair[1] - pair[0]).abs() >= 100.0, "{lines:?}");
+        }
+        let (lo, hi) = w.iter().fold((f64::MAX, f64::MIN), |(a, b), v| {
+            (a.min(v.0[0]), b.max(v.0[0]))
+        });
+        assert!(
+            lo >= -5.0 - 50.0 - 1e-9 && hi <= 405.0 + 50.0 + 1e-9,
+            "{lo} {hi}"
+        );
+        // Smooth: no corner sharper than the turn's sampling.
+        for k in 1..w.len() - 1 {
+            let (a, b) = (w[k] - w[k - 1], w[k + 1] - w[k]);
+            let cos = a.dot(b) / (a.norm() * b.norm());
+            assert!(
+                cos > (std::f64::consts::PI / TURN_POINTS as f64).cos() - 1e-9,
+                "at {k}: {cos}"
+            );
+        }
     }
 
     /// The lines of a square 100 m across, 40 m apart, cover it with a band of 40 m each: three lines
