@@ -33,6 +33,7 @@ def fly(seed: int, largest: int, size: int | None = None, smallest: int | None =
     import shoal
     from shoal.spec import worlds
 
+    clock = time.perf_counter()
     rng = np.random.default_rng(seed)
     kind = worlds.KINDS[int(rng.integers(len(worlds.KINDS)))]
     kind = kind if only is None else only
@@ -48,7 +49,7 @@ def fly(seed: int, largest: int, size: int | None = None, smallest: int | None =
         return seed, kind, n, "refused", f"{e.key}: {e.reason}"
     except shoal.RunDiverged as e:
         return seed, kind, n, "diverged", str(e)
-    note = f"{m['arrived']}/{m['n_agents']} arrived, {m['collisions']} collisions"
+    note = f"{m['arrived']}/{m['n_agents']} arrived, {m['collisions']} collisions, {time.perf_counter() - clock:.0f} s"
     for e in m["stall_events"]:
         if e["ended_s"] is None:
             note += f"; {len(e['auvs'])} stalled since {e['since_s']:.0f} s {e['cause']}"

@@ -311,7 +311,7 @@ impl Metrics {
             }
             let mut closest_touch: Option<(u32, f64)> = None;
             // A lower bound (m) on every near obstacle's clearance at qi less its own motion over the
-            // step, while all of them are discs or spheres (−∞ otherwise): see `swept_touch`.
+            // step, while every clearance is a distance (−∞ otherwise): see `swept_touch`.
             let mut lower = f64::INFINITY;
             // With a frame to record: the smallest clearance now.
             let mut now = f64::INFINITY;
@@ -366,7 +366,7 @@ impl Metrics {
                         }
                         continue;
                     }
-                } else {
+                } else if !obstacle.shape.clearance_is_distance() {
                     lower = f64::NEG_INFINITY;
                 }
                 margin = f64::NEG_INFINITY;
@@ -390,8 +390,8 @@ impl Metrics {
             let touching = closest_touch.is_some();
             // Without a required clearance (touch = −∞) nothing on the way can touch: no search.
             if let Some((dt, .., from)) = step.filter(|_| touch > f64::NEG_INFINITY) {
-                // The motion over the step: it may pass through what neither end touches. A disc's
-                // clearance changes by at most the distance moved, so a step that starts and ends among
+                // The motion over the step: it may pass through what neither end touches. A clearance
+                // that is a distance changes by at most the distance moved, so a step that starts and ends among
                 // the same obstacles (one lookup each way) and keeps more than that from each of them
                 // cannot touch one on the way: its search is skipped, with the same result.
                 let way = (qi - from[i]).norm();

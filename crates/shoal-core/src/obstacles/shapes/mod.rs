@@ -264,3 +264,11 @@ shapes! {
     Plane(Plane),
     Bathymetry(Bathymetry),
 }
+
+impl<const D: usize> Shape<D> {
+    /// Whether the shape's clearance is a signed distance to its surface, which changes by at most the
+    /// distance moved: every shape but a seabed from bathymetry (its clearance is not shown to be one).
+    pub fn clearance_is_distance(&self) -> bool {
+        !matches!(self, Shape::Bathymetry(_))
+    }
+}
