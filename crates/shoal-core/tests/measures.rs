@@ -86,3 +86,55 @@ fn smallest_clearances_are_those_of_every_state() {
         );
     }
 }
+
+/// AUVs gliding at a constant 1.4 m/s past a wall, a polygon and a box, at distances on either side of
+/// the required clearance (0.8 m), in steps of 0.7 m: the steps whose sweep the measures skip (a
+/// clearance that is a distance changes by at most the way moved) miss no contact. Each AUV's count of
+/// obstacle contacts is the one a dense search along its straight path finds.
+#[test]
+fn contacts_with_walls_polygons_and_boxes_are_those_of_the_straight_paths() {
+    // A wall along y = 0 (x from 20 to 40, 1 m thick), a square polygon and a box further on.
+    let wall = |q: [f64; 2]| {
+        let x = q[0].clamp(20.0, 40.0);
+        ((q[0] - x).powi(2) + q[1].powi(2)).sqrt() - 0.5
+    };
+    let square = |q: [f64; 2]| {
+        let d = [(q[0] - 65.0).abs() - 5.0, q[1].abs() - 5.0];
+        let outside = (d[0].max(0.0).powi(2) + d[1].max(0.0).powi(2)).sqrt();
+        outside + d[0].max(d[1]).min(0.0)
+    };
+    let clearance = |q: [f64; 2]| {
+        let boxed = {
+            let d = [(q[0] - 95.0).abs() - 5.0, (q[1] + 2.0).abs() - 3.0];
+            (d[0].max(0.0).powi(2) + d[1].max(0.0).powi(2)).sqrt() + d[0].max(d[1]).min(0.0)
+        };
+        wall(q).min(square(q)).min(boxed)
+    };
+    let spec = r#"{"dim": 2, "dt": 0.5, "vehicle": {"type": "double_integrator"},
+        "target": {"position": [300.0, 0.0], "safe_radius": 5.0},
+        "obstacles": [{"type": "wall", "points": [[20, 0], [40, 0]], "thickness": 1.0},
+                      {"type": "polygon", "vertices": [[60, -5], [70, -5], [70, 5], [60, 5]]},
+                      {"type": "box", "min": [90, -5], "max": [100, 1]}],
+        "terms": [{"type": "damping", "c2_gamma": 0.0}],
+        "safety": {"separation": 0.1, "clearance": 0.8}}"#;
+    let spec = WorldSpec::from_json(spec).unwrap();
+    // Lanes above the obstacles (the wall's top at 0.5, the square's at 5, the box's at 1) and below.
+    let lanes = [1.25, 1.35, 1.5, 2.2, 5.7, 5.9, -1.25, -1.4, -8.7, -8.9];
+    let q0: Vec<f64> = lanes.iter().flat_map(|&y| [0.0, y]).collect();
+    let p0: Vec<f64> = lanes.iter().flat_map(|_| [1.4, 0.0]).collect();
+    let mut sim = Simulation::new(World::<2>::new(&spec).unwrap(), &q0, &p0).unwrap();
+    sim.advance(200, 10, &mut Frames::default());
+    let m = sim.metrics();
+    for (i, &y) in lanes.iter().enumerate() {
+        // Contacts along the straight path x from 0 to 140 m: entries into clearance < 0.8 m.
+        let (mut inside, mut contacts) = (false, 0);
+        for k in 0..=140_000 {
+            let now = clearance([k as f64 * 1e-3, y]) < 0.8;
+            contacts += (now && !inside) as u64;
+            inside = now;
+        }
+        assert_eq!(m.agents[i].obstacle_collisions, contacts, "lane y = {y}");
+    }
+    assert!(m.agents.iter().any(|a| a.obstacle_collisions > 0));
+    assert!(m.agents.iter().any(|a| a.obstacle_collisions == 0));
+}
