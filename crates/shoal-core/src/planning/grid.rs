@@ -153,10 +153,10 @@ impl<const D: usize> Grid<D> {
     pub fn shifted(&self, i: usize, offset: [i8; D]) -> Option<usize> {
         let mut j = i;
         for k in 0..D {
-            let c = (i / self.stride[k]) % self.size[k];
+            // The cell's coordinate along k (two integer divisions) only where it moves along k.
             match offset[k] {
-                -1 if c == 0 => return None,
-                1 if c + 1 == self.size[k] => return None,
+                -1 if (i / self.stride[k]) % self.size[k] == 0 => return None,
+                1 if (i / self.stride[k]) % self.size[k] + 1 == self.size[k] => return None,
                 -1 => j -= self.stride[k],
                 1 => j += self.stride[k],
                 _ => {}

@@ -588,7 +588,10 @@ mod tests {
     /// or far off its way, it does not.
     #[test]
     fn an_auv_arrived_in_a_waiting_ones_way_steps_aside_even_off_its_axis() {
-        let off = Vector([1.8 * 50f64.to_radians().cos(), -1.8 * 50f64.to_radians().sin()]);
+        let off = Vector([
+            1.8 * 50f64.to_radians().cos(),
+            -1.8 * 50f64.to_radians().sin(),
+        ]);
         let homes = [Vector([5.0, 0.0]), Vector([1.0, 2.0])];
         let p = [Vector([0.1, 0.0]), Vector([0.0, 0.0])];
         let room = |at: Vector<2>| {
