@@ -20,8 +20,7 @@
 //!
 //! **Room for those still coming.** With goals of their own, an AUV that has arrived steps aside, by one
 //! lattice spacing across the other's way, while a neighbour that has not arrived and is slower than
-//! [`YIELD_SPEED`] has it in its way (ahead, within [`ROOM`] of its straight line to its goal); it goes
-//! back to its goal once no one does.
+//! [`YIELD_SPEED`] heads at it; it goes back to its goal once no one does.
 
 use super::flyable::Flyability;
 use super::grid::FREE;
@@ -37,10 +36,6 @@ use std::sync::Arc;
 /// Below this speed (m/s) a neighbour that has not arrived and heads at an AUV that has is waiting for
 /// it to make room.
 pub const YIELD_SPEED: f64 = 0.5;
-
-/// How far (m) from a waiting AUV's straight way to its goal an AUV that has arrived is in its way, and
-/// the least step aside it makes.
-pub const ROOM: f64 = 5.0;
 
 /// What an AUV last read from its plan: its cell, the cell's steering, the cell's T (m).
 #[derive(Clone, Copy, Debug)]
@@ -507,10 +502,8 @@ impl<const D: usize> Guidance<D> {
 }
 
 /// Where AUV i, arrived at its own goal, steps to make room (m): one lattice spacing (the neighbour's
-/// distance, at least [`ROOM`]) across the way of the nearest neighbour that has not arrived, is slower
-/// than [`YIELD_SPEED`] and has it in its way (ahead of it, less than [`ROOM`] from the straight line to
-/// its goal); None if no neighbour waits for it. (A cone of 45° instead held pairs pressed together at
-/// its edge, the one arrived 1.3 m across the other's way, each pulled into the other.)
+/// distance, at least 5 m) across the way of the nearest neighbour that has not arrived, is slower than
+/// [`YIELD_SPEED`] and heads at it (within 45°); None if no neighbour waits for it.
 fn make_room<const D: usize>(
     i: usize,
     q: &[Vector<D>],
@@ -529,13 +522,10 @@ fn make_room<const D: usize>(
         .filter(|&j| {
             let to_goal = homes[j] - q[j];
             let to_me = q[i] - q[j];
-            let ahead = to_goal.dot(to_me);
-            // Across its way: the squared distance from its straight line to its goal.
-            let across = to_me.norm_squared() - ahead * ahead / to_goal.norm_squared();
             to_goal.norm_squared() > near_home
                 && p[j].norm() < YIELD_SPEED
-                && ahead > 0.0
-                && across < ROOM * ROOM
+                && to_goal.dot(to_me)
+                    > std::f64::consts::FRAC_1_SQRT_2 * to_goal.norm() * to_me.norm()
         })
         .min_by(|&a, &b| (q[a] - q[i]).norm().total_cmp(&(q[b] - q[i]).norm()))?;
     let way = homes[waiting] - q[waiting];
@@ -556,7 +546,7 @@ fn make_room<const D: usize>(
             y
         }
     };
-    Some(homes[i] + side * (q[i] - q[waiting]).norm().max(ROOM))
+    Some(homes[i] + side * (q[i] - q[waiting]).norm().max(5.0))
 }
 
 /// The start nearest the swarm's centre (the first such on a tie) and its index, None for no AUV.
@@ -577,31 +567,4 @@ fn within<'a, const D: usize>(
     q.iter()
         .zip(homes)
         .map(move |(&qi, &h)| (qi - h).norm_squared() <= radius * radius)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// AUV 1 has arrived (within 4 m of its goal) and sits 1.8 m from AUV 0, 50° off AUV 0's straight way
-    /// east to its goal: it is in AUV 0's way and steps aside, south, away from that way. Behind AUV 0,
-    /// or far off its way, it does not.
-    #[test]
-    fn an_auv_arrived_in_a_waiting_ones_way_steps_aside_even_off_its_axis() {
-        let off = Vector([
-            1.8 * 50f64.to_radians().cos(),
-            -1.8 * 50f64.to_radians().sin(),
-        ]);
-        let homes = [Vector([5.0, 0.0]), Vector([1.0, 2.0])];
-        let p = [Vector([0.1, 0.0]), Vector([0.0, 0.0])];
-        let room = |at: Vector<2>| {
-            let q = [Vector([0.0, 0.0]), at];
-            let neighbours = Neighbours::brute_force(&q, 10.0);
-            make_room(1, &q, &p, &homes, 16.0, &neighbours)
-        };
-        let aside = room(off).expect("in the way: steps aside");
-        assert!(aside.0[1] < homes[1].0[1] - 4.9, "{aside:?}");
-        assert_eq!(room(Vector([-off.0[0], off.0[1]])), None, "behind it");
-        assert_eq!(room(Vector([2.0, 5.5])), None, "5.5 m off its way");
-    }
 }
