@@ -391,9 +391,9 @@ impl Metrics {
             // Without a required clearance (touch = −∞) nothing on the way can touch: no search.
             if let Some((dt, .., from)) = step.filter(|_| touch > f64::NEG_INFINITY) {
                 // The motion over the step: it may pass through what neither end touches. A clearance
-                // that is a distance changes by at most the distance moved, so a step that starts and ends among
-                // the same obstacles (one lookup each way) and keeps more than that from each of them
-                // cannot touch one on the way: its search is skipped, with the same result.
+                // that is a distance changes by at most the distance moved, so a step that starts and
+                // ends among the same obstacles (one lookup each way) and keeps more than that from each
+                // of them cannot touch one on the way: its search is skipped, with the same result.
                 let way = (qi - from[i]).norm();
                 let clear = lower - way > touch + SKIP_MARGIN
                     && way <= sweep_spacing(touch)
