@@ -307,16 +307,17 @@ impl<const D: usize> World<D> {
         self.obstacles.pose(t, poses);
     }
 
+    /// The guidance's spec; an error for a world without guidance.
+    fn guidance_spec(&self) -> Result<&GuidanceSpec> {
+        self.guidance.as_ref().ok_or_else(|| {
+            Error::invalid("guidance", "none", "the world has no guidance to plan with")
+        })
+    }
+
     /// What the world's guidance plans for starts `q` (m), the obstacles where they are at t = 0, by
     /// `algorithm` (see [`PlanReport::plan`]). Refuses a world without guidance.
     pub fn plan(&self, q: &[Vector<D>], algorithm: Option<&str>) -> Result<PlanReport> {
-        let Some(spec) = &self.guidance else {
-            return Err(Error::invalid(
-                "guidance",
-                "none",
-                "the world has no guidance to plan with",
-            ));
-        };
+        let spec = self.guidance_spec()?;
         let obstacles = self.obstacles_at(0.0);
         PlanReport::plan(
             spec,
@@ -332,13 +333,7 @@ impl<const D: usize> World<D> {
     /// The cells of the grid [`World::plan`] would plan on for starts `q` (m), without making it (its
     /// `cells`); the same error as the plan's where the grid cannot be made or there is no guidance.
     pub fn plan_cells(&self, q: &[Vector<D>]) -> Result<usize> {
-        let Some(spec) = &self.guidance else {
-            return Err(Error::invalid(
-                "guidance",
-                "none",
-                "the world has no guidance to plan with",
-            ));
-        };
+        let spec = self.guidance_spec()?;
         let obstacles = self.obstacles_at(0.0);
         let (lo, hi) = region(spec, &obstacles, q, self.law.target(), self.safe_radius);
         Ok(Grid::size_over(lo, hi, spec.resolution)?.iter().product())
