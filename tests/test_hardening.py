@@ -233,6 +233,13 @@ def test_a_source_that_is_not_a_name_or_path_is_a_scenario_error(source):
         Sweep.load(source)
 
 
+def test_a_name_too_long_for_the_file_system_is_a_scenario_error():
+    # Longer than any file name may be (255 bytes here): the folder check must not raise OSError.
+    for load in (Scenario.load, Sweep.load):
+        with pytest.raises(ScenarioError, match="no such file or built-in"):
+            load("x" * 10_000)
+
+
 def test_validate_checks_every_file(tmp_path, capsys):
     bad1, bad2, good = tmp_path / "a.toml", tmp_path / "b.toml", tmp_path / "c.toml"
     bad1.write_text(PAPER_TEXT.replace("dt = 0.02", "dt = -1.0"), encoding="utf-8")

@@ -33,6 +33,13 @@ def _is_file(path: Path) -> bool:
         return False
 
 
+def _is_dir(path: Path) -> bool:
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):  # as in _is_file
+        return False
+
+
 def builtin_path(source: str | Path, builtin_dir: Path) -> Path | None:
     """The built-in file ``source`` names by the module's rule, or None if it names a file path."""
     if isinstance(source, Path) or "/" in source or os.sep in source or Path(source).suffix:
@@ -63,7 +70,7 @@ def read_toml(source: str | Path, builtin_dir: Path, kind: str) -> tuple[Path, s
     path = builtin_path(source, builtin_dir) or Path(source)
     if not _is_file(path):
         names = builtin_names(builtin_dir)
-        why = "is a folder, not a file" if path.is_dir() else f"no such file or built-in {kind}"
+        why = "is a folder, not a file" if _is_dir(path) else f"no such file or built-in {kind}"
         raise ScenarioError(str(source), None, None, f"{why} (built-ins: {', '.join(names)})",
                             did_you_mean(source, names) if not path.suffix else None)
     try:
