@@ -215,20 +215,17 @@ impl LastGraph {
     }
 }
 
-/// Swarm-wide measures at each recorded frame.
-#[derive(Clone, Debug, Default, Serialize)]
+/// Swarm-wide measures at each recorded frame, serialized as its [`Series::columns`].
+#[derive(Clone, Debug, Default)]
 pub struct Series {
     pub t: Vec<f64>,
     /// Smallest clearance over all agents and obstacles (m).
-    #[serde(rename = "min_clearance_m")]
     pub min_clearance: Vec<f64>,
     /// Smallest separation between neighbours (m); +∞ if no pair is within range.
-    #[serde(rename = "min_separation_m")]
     pub min_separation: Vec<f64>,
     /// Connected components of the proximity graph (edges between agents closer than the range).
     pub components: Vec<u32>,
     /// Olfati-Saber's deviation energy `Σ_edges (‖q_j − q_i‖ − d)² / (|E| + 1)` (m²); NaN without formation.
-    #[serde(rename = "deviation_energy_m2")]
     pub deviation_energy: Vec<f64>,
     /// Number of agents that have arrived so far.
     pub arrived: Vec<u32>,
@@ -244,8 +241,54 @@ pub struct Series {
     pub collisions: Vec<u64>,
     /// With drifting navigation, the mean over the AUVs of the error of their position estimates (m);
     /// empty without.
-    #[serde(rename = "navigation_error_m", skip_serializing_if = "Vec::is_empty")]
     pub navigation_error: Vec<f64>,
+}
+
+/// One column of a [`Series`], borrowed.
+#[derive(Clone, Copy, Debug)]
+pub enum Column<'a> {
+    F64(&'a [f64]),
+    U32(&'a [u32]),
+    U64(&'a [u64]),
+}
+
+impl Series {
+    /// Each column under its reported name (with its unit), in order; `navigation_error_m` only when
+    /// it has values.
+    pub fn columns(&self) -> Vec<(&'static str, Column<'_>)> {
+        let mut columns = vec![
+            ("t", Column::F64(&self.t)),
+            ("min_clearance_m", Column::F64(&self.min_clearance)),
+            ("min_separation_m", Column::F64(&self.min_separation)),
+            ("components", Column::U32(&self.components)),
+            ("deviation_energy_m2", Column::F64(&self.deviation_energy)),
+            ("arrived", Column::U32(&self.arrived)),
+            ("order", Column::F64(&self.order)),
+            ("close_pairs", Column::F64(&self.close_pairs)),
+            ("connectivity", Column::F64(&self.connectivity)),
+            ("collisions", Column::U64(&self.collisions)),
+        ];
+        if !self.navigation_error.is_empty() {
+            columns.push(("navigation_error_m", Column::F64(&self.navigation_error)));
+        }
+        columns
+    }
+}
+
+impl Serialize for Series {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let columns = self.columns();
+        let mut out = serializer.serialize_struct("Series", columns.len())?;
+        for (name, column) in columns {
+            match column {
+                Column::F64(values) => out.serialize_field(name, values)?,
+                Column::U32(values) => out.serialize_field(name, values)?,
+                Column::U64(values) => out.serialize_field(name, values)?,
+            }
+        }
+        out.end()
+    }
 }
 
 impl Metrics {
@@ -907,6 +950,14 @@ impl Metrics {
     /// The measures so far, as reported (see [`Report`]).
     pub fn report(&self) -> Report {
         Report {
+            series: self.series.clone(),
+            ..self.report_without_series()
+        }
+    }
+
+    /// [`Metrics::report`] with empty `series`, for a caller that reads [`Metrics::series`] in place.
+    pub fn report_without_series(&self) -> Report {
+        Report {
             agents: AgentsReport {
                 min_clearance: self.per_agent(|a| a.min_clearance),
                 min_clearance_time: self.per_agent(|a| a.min_clearance_time),
@@ -945,7 +996,7 @@ impl Metrics {
             min_separation: self.min_separation,
             min_separation_time: self.min_separation_time,
             min_separation_pair: self.min_separation_pair,
-            series: self.series.clone(),
+            series: Series::default(),
         }
     }
 }

@@ -177,9 +177,17 @@ impl<const D: usize> Simulation<D> {
 
     /// The run's measures so far and each feature's report (see [`RunReport`]).
     pub fn report(&self) -> RunReport {
+        let mut report = self.report_without_series();
+        report.measures.series = self.metrics.series.clone();
+        report
+    }
+
+    /// [`Simulation::report`] with empty `series`, for a caller that reads them in place
+    /// (`metrics().series`) instead of copying them.
+    pub fn report_without_series(&self) -> RunReport {
         let s = &self.state;
         RunReport {
-            measures: self.metrics.report(),
+            measures: self.metrics.report_without_series(),
             navigation: s.navigation.as_ref().map(|n| n.report()),
             escape: s.escape.as_ref().map(|e| e.report()),
             guidance: s.guidance.as_ref().map(PlanReport::of_guidance),

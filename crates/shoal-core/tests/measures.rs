@@ -138,3 +138,25 @@ fn contacts_with_walls_polygons_and_boxes_are_those_of_the_straight_paths() {
     assert!(m.agents.iter().any(|a| a.obstacle_collisions > 0));
     assert!(m.agents.iter().any(|a| a.obstacle_collisions == 0));
 }
+
+/// The series are reported in order under their names (with units), the navigation error only when it
+/// has values.
+#[test]
+fn series_are_reported_by_their_columns() {
+    let mut series = shoal_core::metrics::Series::default();
+    let empty = concat!(
+        r#"{"t":[],"min_clearance_m":[],"min_separation_m":[],"components":[],"#,
+        r#""deviation_energy_m2":[],"arrived":[],"order":[],"close_pairs":[],"connectivity":[],"#,
+        r#""collisions":[]}"#
+    );
+    assert_eq!(serde_json::to_string(&series).unwrap(), empty);
+    series.components.push(2);
+    series.collisions.push(3);
+    series.navigation_error.push(0.25);
+    let json = serde_json::to_string(&series).unwrap();
+    assert!(json.contains(r#""components":[2],"#), "{json}");
+    assert!(
+        json.ends_with(r#""collisions":[3],"navigation_error_m":[0.25]}"#),
+        "{json}"
+    );
+}

@@ -8,6 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 use serde::ser::{self, Serialize};
+use shoal_core::metrics::{Column, Series};
 use std::fmt::Display;
 
 /// `value` as Python data (see the module).
@@ -74,6 +75,27 @@ impl<'py> Out<'py> {
     }
 }
 
+/// An empty sequence, as any sequence with no elements is given.
+fn empty(py: Python<'_>) -> Bound<'_, PyAny> {
+    PyArray1::<f64>::zeros(py, 0, false).into_any()
+}
+
+/// A run's series as [`to_python`] gives them, a dict of arrays, each column copied into its array at
+/// once instead of value by value (a run's metrics are mostly these columns).
+pub fn series<'py>(py: Python<'py>, series: &Series) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    for (name, column) in series.columns() {
+        let array = match column {
+            Column::F64([]) | Column::U32([]) | Column::U64([]) => empty(py),
+            Column::F64(values) => PyArray1::from_slice(py, values).into_any(),
+            Column::U32(values) => PyArray1::from_slice(py, values).into_any(),
+            Column::U64(values) => PyArray1::from_slice(py, values).into_any(),
+        };
+        dict.set_item(name, array)?;
+    }
+    Ok(dict)
+}
+
 /// The elements of a sequence as an array when they are numbers of one type, or arrays of one length,
 /// else as a list.
 fn sequence<'py>(py: Python<'py>, items: Vec<Out<'py>>) -> PyResult<Bound<'py, PyAny>> {
@@ -95,7 +117,7 @@ fn sequence<'py>(py: Python<'py>, items: Vec<Out<'py>>) -> PyResult<Bound<'py, P
         };
     }
     if items.is_empty() {
-        return Ok(PyArray1::<f64>::zeros(py, 0, false).into_any());
+        return Ok(empty(py));
     }
     typed!(F64);
     typed!(U32);

@@ -117,6 +117,11 @@ impl Simulation {
     /// frame), and `escape`, `guidance` (as `Simulation.guidance`), `acoustic` and `navigation` when the
     /// world has them.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        by_dim!(&self.inner, s => report(py, &s.report()))
+        by_dim!(&self.inner, s => {
+            // The series, most of the report, go to their arrays in one copy each, in their place.
+            let out = report(py, &s.report_without_series())?;
+            out.set_item("series", crate::report::series(py, &s.metrics().series)?)?;
+            Ok(out)
+        })
     }
 }
