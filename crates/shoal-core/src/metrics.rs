@@ -159,32 +159,40 @@ pub struct Metrics {
 /// them as they were, the same values without the eigenvalue problem.
 #[derive(Clone, Debug, Default)]
 struct LastGraph {
-    /// Agent i's neighbours are `ids[starts[i]..starts[i + 1]]`.
-    starts: Vec<usize>,
+    /// The number of agents it was taken over; None before the first frame.
+    agents: Option<usize>,
+    /// The neighbour search's storage it was taken from ([`Neighbours::raw`]): agent i's neighbours are
+    /// `ids[offsets[i]..offsets[i] + lens[i]]`. The same storage again is the same graph, told by three
+    /// comparisons of whole arrays.
+    offsets: Vec<usize>,
+    lens: Vec<u32>,
     ids: Vec<u32>,
-    /// The neighbour search's storage the graph was taken from ([`Neighbours::raw`]): the same storage
-    /// again is the same graph, told by three comparisons of whole arrays.
-    raw: (Vec<usize>, Vec<u32>, Vec<u32>),
     components: usize,
     connectivity: f64,
 }
 
 impl LastGraph {
+    /// Agent i's neighbours in this graph.
+    fn of(&self, i: usize) -> &[u32] {
+        if self.lens.is_empty() {
+            return &[];
+        }
+        let start = self.offsets[i];
+        &self.ids[start..start + self.lens[i] as usize]
+    }
+
     /// Whether `neighbours` over `n` agents is this graph.
     fn is(&self, neighbours: &Neighbours, n: usize) -> bool {
-        if self.starts.len() != n + 1 {
+        if self.agents != Some(n) {
             return false;
         }
         let (offsets, lens, ids) = neighbours.raw();
-        if offsets == self.raw.0 && lens == self.raw.1 && ids == self.raw.2 {
+        if offsets == self.offsets && lens == self.lens && ids == self.ids {
             return true;
         }
         // Element by element: the lists are short, shorter than a call of memcmp is worth.
         (0..n).all(|i| {
-            let (now, then) = (
-                neighbours.of(i),
-                &self.ids[self.starts[i]..self.starts[i + 1]],
-            );
+            let (now, then) = (neighbours.of(i), self.of(i));
             now.len() == then.len() && now.iter().zip(then).all(|(a, b)| a == b)
         })
     }
@@ -196,21 +204,14 @@ impl LastGraph {
         components: usize,
         connectivity: f64,
     ) {
-        self.starts.clear();
-        self.ids.clear();
-        self.starts.push(0);
-        for i in 0..n {
-            self.ids.extend_from_slice(neighbours.of(i));
-            self.starts.push(self.ids.len());
-        }
         let (offsets, lens, ids) = neighbours.raw();
-        let raw = &mut self.raw;
-        raw.0.clear();
-        raw.0.extend_from_slice(offsets);
-        raw.1.clear();
-        raw.1.extend_from_slice(lens);
-        raw.2.clear();
-        raw.2.extend_from_slice(ids);
+        self.agents = Some(n);
+        self.offsets.clear();
+        self.offsets.extend_from_slice(offsets);
+        self.lens.clear();
+        self.lens.extend_from_slice(lens);
+        self.ids.clear();
+        self.ids.extend_from_slice(ids);
         (self.components, self.connectivity) = (components, connectivity);
     }
 }
@@ -947,15 +948,8 @@ pub enum CollisionReport {
 }
 
 impl Metrics {
-    /// The measures so far, as reported (see [`Report`]).
-    pub fn report(&self) -> Report {
-        Report {
-            series: self.series.clone(),
-            ..self.report_without_series()
-        }
-    }
-
-    /// [`Metrics::report`] with empty `series`, for a caller that reads [`Metrics::series`] in place.
+    /// The measures so far, as reported (see [`Report`]), with empty `series`: a caller reads
+    /// [`Metrics::series`] in place ([`crate::Simulation::report`] copies them in).
     pub fn report_without_series(&self) -> Report {
         Report {
             agents: AgentsReport {
