@@ -116,6 +116,7 @@ def main() -> None:
 
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -127,6 +128,7 @@ def main() -> None:
     set_random_seed(args.seed)
     model = PPO("MlpPolicy", env, n_steps=240, batch_size=240 * env.num_envs // 4, n_epochs=10,
                 learning_rate=3e-4, gamma=0.99, gae_lambda=0.95, seed=None if args.shared else args.seed, verbose=0)
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's default logger leaves a folder in the temp dir
     curve = Curve(per)
     began = time.perf_counter()
     model.learn(total_timesteps=args.timesteps or (2_000_000 if args.shared else 400_000), callback=curve.callback)

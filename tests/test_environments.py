@@ -5,6 +5,7 @@ input, rendering, and the training example on a tiny budget."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -313,10 +314,15 @@ def test_the_ppo_examples_train_on_a_tiny_budget(tmp_path, shared):
     SuperSuit's vector recipe (which copies the PettingZoo environment by pickling it)."""
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("supersuit")
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
     done = subprocess.run([sys.executable, str(ROOT / "examples" / "train_ppo.py"), "--timesteps", "1000", "--worlds", "1",
                            "--starts", "2", "--out", str(tmp_path), *(["--shared"] if shared else [])],
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env={**os.environ, "TMPDIR": str(scratch)})
     assert done.returncode == 0, done.stderr
+    # Torch makes its compile cache's folder on import; nothing else may be left behind.
+    left = [entry.name for entry in scratch.iterdir() if not entry.name.startswith("torchinductor_")]
+    assert not left, f"training left {left} in the temporary directory"
     name = "ppo-shared" if shared else "ppo"
     assert f"wrote {tmp_path / f'{name}-learning-curve.png'}" in done.stdout and "trained:" in done.stdout
     assert (tmp_path / f"{name}-learning-curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
