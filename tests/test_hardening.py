@@ -236,8 +236,18 @@ def test_a_source_that_is_not_a_name_or_path_is_a_scenario_error(source):
 def test_a_name_too_long_for_the_file_system_is_a_scenario_error():
     # Longer than any file name may be (255 bytes here): the folder check must not raise OSError.
     for load in (Scenario.load, Sweep.load):
-        with pytest.raises(ScenarioError, match="no such file or built-in"):
+        with pytest.raises(ScenarioError, match="no such file or built-in") as e:
             load("x" * 10_000)
+        assert e.value.source == "x" * 10_000
+        assert len(str(e.value)) < 1_000, "the message repeats the whole name"
+
+
+def test_a_huge_unknown_key_is_named_cut_short():
+    data = Scenario.load("paper").to_dict()
+    data["k" * 5_000] = 1
+    with pytest.raises(ScenarioError) as e:
+        Scenario.from_dict(data)
+    assert "k" * 100 in str(e.value) and "unknown key" in str(e.value) and len(str(e.value)) < 1_000
 
 
 def test_validate_checks_every_file(tmp_path, capsys):

@@ -27,7 +27,7 @@ class ScenarioError(ValueError):
     def __init__(self, source: str, key: str | None, value: Any, reason: str, suggestion: str | None = None):
         self.source, self.key, self.value, self.reason = source, key, value, reason
         self.suggestion = suggestion
-        where = source if key is None else f"{source}: {key or repr(key)}"
+        where = _cut(str(source)) if key is None else f"{_cut(str(source))}: {_cut(key) or repr(key)}"
         shown = "" if value is None else f" = {_shown(value)}"
         hint = "" if suggestion is None or f"{suggestion!r}" in reason else f"; did you mean {suggestion!r}?"
         self.message = f"{where}{shown}: {reason}{hint}"
@@ -44,13 +44,17 @@ class UnknownKey(ScenarioError, KeyError):
         return self.message
 
 
-def _shown(value: Any, limit: int = 200) -> str:
-    """The value's repr, cut to ``limit`` characters (a huge or deeply nested value stays readable)."""
-    try:
-        text = repr(value)
-    except RecursionError:
-        text = f"<{type(value).__name__} nested too deeply to show>"
+def _cut(text: str, limit: int = 200) -> str:
+    """``text`` cut to ``limit`` characters (a message about a huge name or value stays readable)."""
     return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def _shown(value: Any) -> str:
+    """The value's repr, cut by :func:`_cut` (a huge or deeply nested value stays readable)."""
+    try:
+        return _cut(repr(value))
+    except RecursionError:
+        return f"<{type(value).__name__} nested too deeply to show>"
 
 
 class Unreachable(ScenarioError):
