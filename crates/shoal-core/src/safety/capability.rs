@@ -160,6 +160,9 @@ impl<const D: usize> Achievable<D> {
     /// The achievable acceleration nearest `u` (m/s²): u clipped to the box, or shortened to the ball.
     pub fn nearest(&self, u: Vector<D>) -> Vector<D> {
         if self.frame.is_none() {
+            if self.radius == f64::INFINITY {
+                return u; // no norm exceeds it
+            }
             let norm = u.norm();
             return if norm > self.radius {
                 u * (self.radius / norm)

@@ -150,6 +150,41 @@ pub struct Seen<const D: usize> {
     pub uncertainty: f64,
 }
 
+/// A velocity (m/s, over the ground) as a pair's bounds read it, with its square and its norm (and
+/// the norm's inverse, 0 at rest), computed once for all of an AUV's pairs.
+#[derive(Clone, Copy, Debug)]
+struct Moving<const D: usize> {
+    p: Vector<D>,
+    v2: f64,
+    speed: f64,
+    inverse: f64,
+}
+
+impl<const D: usize> Moving<D> {
+    fn new(p: Vector<D>) -> Self {
+        let v2 = p.norm_squared();
+        Self::of(p, v2, v2.sqrt())
+    }
+
+    fn of(p: Vector<D>, v2: f64, speed: f64) -> Self {
+        Moving {
+            p,
+            v2,
+            speed,
+            inverse: if speed > 0.0 { 1.0 / speed } else { 0.0 },
+        }
+    }
+
+    /// The square and the norm of the faster of two (its velocity this one's: only the speed is read).
+    fn faster(self, other: Self) -> Self {
+        Self::of(self.p, self.v2.max(other.v2), self.speed.max(other.speed))
+    }
+}
+
+/// The relative margin by which a test without roots ([`Filter::surely_apart`]) stays on the safe
+/// side of the test it stands for: far beyond the rounding of either (a few times 1.1e-16).
+const SURE: f64 = 1e-12;
+
 /// The AUV being filtered, as it knows itself: its position (m), its velocity through the water (m/s),
 /// the velocity its command acts on (m/s, through the water: p itself, or a REMUS's guidance
 /// reference), the current where it is (m/s, zero in still water), its heading (rad, from +x toward +y:
@@ -225,6 +260,8 @@ pub struct Filter {
     separation: f64,
     clearance: f64,
     braking: f64,
+    /// 1/α (s²/m), for the bounds that take no division.
+    inverse_braking: f64,
     gain: f64,
     lookahead: f64,
     turn: f64,
@@ -271,6 +308,7 @@ impl Filter {
             separation: spec.separation + f.margin,
             clearance: spec.clearance + f.margin,
             braking: f.braking,
+            inverse_braking: 1.0 / f.braking,
             gain: f.gain,
             lookahead,
             turn: f.turn,
@@ -331,40 +369,81 @@ impl Filter {
         self.clearance + self.lookahead
     }
 
-    /// AUV i's half-space for the pair barrier with a neighbour `j`, i at `q`, `p` (m, m/s), `own` (m)
-    /// the uncertainty of i's position: its share of `ḣ_ij ≥ −γ h_ij` measured from braking (see the
-    /// module), the separation widened by both AUVs' uncertainties. None when j is farther than the
-    /// filter looks, when their stopping paths surely keep more than `acts_within` (m) beyond the
-    /// required separation, or when i's acceleration cannot change how close they come.
+    /// Whether [`Self::neighbour`]'s first bound surely leaves a pair out, decided without a root or a
+    /// division (most pairs in a swarm are left out, and the bounds' roots cost more than the rest of
+    /// them): i moving at `mine` (or, for both of i's stopping paths at once, at their larger speed),
+    /// j with `v2` = ‖p_j‖² (m²/s²), `d2` (m²) the square of their distance, `a` (m) the required
+    /// separation plus the activation distance. None: surely left out; else an upper bound of j's speed
+    /// (m/s) for [`Self::surely_drift_apart`]. Each test bounds the one it stands for from the safe side
+    /// by a relative [`SURE`] beyond rounding, so a pair it leaves out the bound leaves out too, and the
+    /// filter's results keep their bits.
+    fn surely_stop_apart<const D: usize>(
+        &self,
+        d2: f64,
+        a: f64,
+        mine: &Moving<D>,
+        v2: f64,
+    ) -> Option<f64> {
+        // j's speed from above: √v ≤ (v/c + c)/2 for any c > 0, here i's speed.
+        let speed = if mine.speed > 0.0 {
+            0.5 * (v2 * mine.inverse + mine.speed)
+        } else {
+            v2.sqrt()
+        };
+        let stops = ((mine.v2 + v2) * (0.5 * self.inverse_braking)
+            + (mine.speed + speed) * self.vehicle.lag)
+            * (1.0 + SURE);
+        (d2 <= ((a + stops) * (1.0 + SURE)).powi(2)).then_some(speed)
+    }
+
+    /// As [`Self::surely_stop_apart`] for the second bound (the relative speed times the longer
+    /// stopping time), i moving at `mine`, j at `p` (m/s) no faster than `speed` (m/s).
+    fn surely_drift_apart<const D: usize>(
+        &self,
+        d2: f64,
+        a: f64,
+        mine: &Moving<D>,
+        p: Vector<D>,
+        speed: f64,
+    ) -> bool {
+        // x, the drift bound, squared: √d2 > a + x, i.e. L = d2 − a² − x² > 2ax, is L > 0 and L² > 4a²x².
+        let time = (mine.speed.max(speed) * self.inverse_braking + self.vehicle.lag) * (1.0 + SURE);
+        let x2 = (mine.p - p).norm_squared() * time * time;
+        let l = d2 - a * a - x2 - SURE * (d2 + a * a + x2);
+        l > 0.0 && l * l > 4.0 * a * a * x2 * (1.0 + SURE)
+    }
+
+    /// AUV i's half-space for the pair barrier with a neighbour j, `apart` = q_i − q_j (m) with its
+    /// square `d2`, `required` (m) the separation widened by both AUVs' uncertainties, `mine` and
+    /// `theirs` their velocities (over the ground): i's share of `ḣ_ij ≥ −γ h_ij` measured from braking
+    /// (see the module). None when their stopping paths surely keep more than `acts_within` (m) beyond
+    /// the required separation, or when i's acceleration cannot change how close they come.
+    #[allow(clippy::too_many_arguments)]
     fn neighbour<const D: usize>(
         &self,
-        q: Vector<D>,
-        p: Vector<D>,
-        j: &Seen<D>,
-        own: f64,
+        apart: Vector<D>,
+        d2: f64,
+        required: f64,
+        mine: &Moving<D>,
+        theirs: &Moving<D>,
         acts_within: f64,
         braking: Vector<D>,
     ) -> Option<HalfSpace<D>> {
-        let apart = q - j.q;
-        let required = self.separation + own + j.uncertainty;
-        let d2 = apart.norm_squared();
-        if d2 > (required + self.lookahead).powi(2) {
-            return None;
-        }
         // The paths come nearer than the distance now by at most the two stopping distances, and by at
         // most the relative speed times the longer stopping time: first the bound without roots.
-        let (vi2, vj2) = (p.norm_squared(), j.p.norm_squared());
+        let (vi2, vj2) = (mine.v2, theirs.v2);
         let lag = self.vehicle.lag;
-        let stops = (vi2 + vj2) / (2.0 * self.braking) + (vi2.sqrt() + vj2.sqrt()) * lag;
+        let stops = (vi2 + vj2) / (2.0 * self.braking) + (mine.speed + theirs.speed) * lag;
         if d2 > (required + acts_within + stops).powi(2) {
             return None;
         }
-        let drift = stops.min((p - j.p).norm() * (vi2.max(vj2).sqrt() / self.braking + lag));
+        // √ is monotone, so √max(vi², vj²) is the larger of the two speeds.
+        let drift = stops
+            .min((mine.p - theirs.p).norm() * (mine.speed.max(theirs.speed) / self.braking + lag));
         if d2.sqrt() - required - drift > acts_within {
             return None;
         }
-        let mine = self.stopping(p);
-        let theirs = self.stopping(j.p);
+        let (mine, theirs) = (self.stopping(mine.p), self.stopping(theirs.p));
         let (tau, closest) = stopping::closest_approach(apart, &mine, &theirs);
         let d = closest.norm();
         let n = if d > 0.0 {
@@ -543,10 +622,39 @@ impl Filter {
             * (speed / self.braking + self.vehicle.lag + 0.5 * self.dt)
             / self.gain;
         let acts_within = idle_beyond.min(self.activation);
+        let paths = (Moving::new(ground), both.then(|| Moving::new(turning)));
+        // What bounds both paths' first test at once.
+        let envelope = paths.1.map_or(paths.0, |t| paths.0.faster(t));
         for j in neighbours {
-            constraints.extend(self.neighbour(q, ground, &j, own, acts_within, braking));
-            if both {
-                constraints.extend(self.neighbour(q, turning, &j, own, acts_within, braking));
+            let apart = q - j.q;
+            let required = self.separation + own + j.uncertainty;
+            let d2 = apart.norm_squared();
+            // Farther than the filter looks.
+            if d2 > (required + self.lookahead).powi(2) {
+                continue;
+            }
+            let (v2, a) = (j.p.norm_squared(), required + acts_within);
+            let Some(speed) = self.surely_stop_apart(d2, a, &envelope, v2) else {
+                continue;
+            };
+            let near = |mine: &Moving<D>| !self.surely_drift_apart(d2, a, mine, j.p, speed);
+            let (first, second) = (near(&paths.0), paths.1.as_ref().is_some_and(near));
+            if !(first || second) {
+                continue;
+            }
+            let theirs = Moving {
+                p: j.p,
+                v2,
+                speed: v2.sqrt(),
+                inverse: 0.0, // read of i's own velocity only: no division here
+            };
+            let pair =
+                |mine| self.neighbour(apart, d2, required, mine, &theirs, acts_within, braking);
+            if first {
+                constraints.extend(pair(&paths.0));
+            }
+            if let Some(turning) = paths.1.as_ref().filter(|_| second) {
+                constraints.extend(pair(turning));
             }
         }
         // Without a vehicle limit, no more than the law asked or twice the braking: the barriers are
