@@ -26,13 +26,16 @@ all) constraints. ``--first-seed``, ``--kinds`` and ``--no-cost`` fly other seed
 skip the cost.
 
 **Cost**: a REMUS fleet of 10^3 on a 7 m grid, the paper's law, flown for a few steps with and without the
-filter, side by side in the same process: the ratio of the wall times (the filter's share of the step).
+filter, one run of each in turn in the same process, five times: the median of the five ratios of the wall
+times (the filter's share of the step), and the load it was measured at.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import statistics
 import time
 import warnings
 from collections import defaultdict
@@ -158,7 +161,7 @@ def report_failures(label: str, m: dict) -> None:
         print(f"  {label}: {m['arrived']}/{m['n_agents']} in, {m['collisions']} collisions {first}", flush=True)
 
 
-def cost(n: int = 1000, steps: int = 100) -> None:
+def cost(n: int = 1000, steps: int = 100, repeats: int = 5) -> None:
     data = shoal.Scenario.load("paper-remus").to_dict()
     starts = grid(n)
     data["agents"] = {"positions": starts.tolist()}
@@ -168,14 +171,16 @@ def cost(n: int = 1000, steps: int = 100) -> None:
     data.pop("guidance", None)
     data["provenance"] = {}
     times = defaultdict(list)
-    for _ in range(3):  # interleaved, so that the machine's load falls on both alike
+    for _ in range(repeats):  # interleaved, so that the machine's load falls on both alike
         for method in ("filter", "law"):
             start = time.perf_counter()
             flown(data, method)
             times[method].append(time.perf_counter() - start)
-    best = {k: min(v) for k, v in times.items()}
-    print(f"\nREMUS fleet of {n}, {steps} steps: with the filter {best['filter']:.2f} s, without {best['law']:.2f} s; "
-          f"ratio {best['filter'] / best['law']:.2f}x (best of 3 each)")
+    ratios = [f / law for f, law in zip(times["filter"], times["law"])]
+    median = {k: statistics.median(v) for k, v in times.items()}
+    print(f"\nREMUS fleet of {n}, {steps} steps: with the filter {median['filter']:.2f} s, without {median['law']:.2f} s "
+          f"(medians of {repeats}); ratio {statistics.median(ratios):.2f}x (median of the {repeats} side-by-side pairs, "
+          f"{min(ratios):.2f}-{max(ratios):.2f}), load {os.getloadavg()[0]:.1f}")
 
 
 def main() -> None:

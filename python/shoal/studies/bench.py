@@ -26,6 +26,7 @@ import json
 import math
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import time
@@ -85,20 +86,25 @@ def measure_engine(n: int, obstacles: int, threads: int | None, with_filter: boo
     for w in filter(None, (world, filtered)):
         Simulation(w, q, p).advance(1, 1, threads)  # warm-up: the thread pool, the allocator
     seconds = filtered_seconds = math.inf
+    ratios = []
     for _ in range(engine_repeats(n)):
         sim = Simulation(world, q, p)
         neighbours_start = sim.neighbour_pairs / n
         start = time.perf_counter()
         sim.advance(steps, steps, threads)
-        seconds = min(seconds, time.perf_counter() - start)
+        elapsed = time.perf_counter() - start
+        seconds = min(seconds, elapsed)
         neighbours_end = sim.neighbour_pairs / n
         rebuilds = sim.neighbour_rebuilds
         if filtered is not None:
             start = time.perf_counter()
             Simulation(filtered, q, p).advance(steps, steps, threads)
-            filtered_seconds = min(filtered_seconds, time.perf_counter() - start)
+            filtered_elapsed = time.perf_counter() - start
+            filtered_seconds = min(filtered_seconds, filtered_elapsed)
+            ratios.append(filtered_elapsed / elapsed)
+    # The filter's cost: the median of each repeat's ratio, its two runs side by side under one load.
     with_filter_row = {"filter_step_ms": 1e3 * filtered_seconds / steps,
-                       "filter_cost": filtered_seconds / seconds} if filtered is not None else {}
+                       "filter_cost": statistics.median(ratios)} if filtered is not None else {}
     return with_filter_row | {
         "n": n,
         "steps": steps,
