@@ -181,7 +181,7 @@ impl<const D: usize> Moving<D> {
     }
 }
 
-/// The relative margin by which a test without roots ([`Filter::surely_apart`]) stays on the safe
+/// The relative margin by which a test without roots ([`Filter::surely_stop_apart`]) stays on the safe
 /// side of the test it stands for: far beyond the rounding of either (a few times 1.1e-16).
 const SURE: f64 = 1e-12;
 
@@ -792,4 +792,98 @@ fn first_axis<const D: usize>() -> Vector<D> {
     let mut x = Vector::ZERO;
     x.0[0] = 1.0;
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn filter(braking: f64, lag: f64) -> Filter {
+        let spec = SafetySpec {
+            separation: 1.6,
+            clearance: 0.8,
+            filter: Some(FilterSpec {
+                braking,
+                gain: 1.0,
+                margin: 0.2,
+                lookahead: 10.0,
+                activation: 3.0,
+                turn: 0.0,
+                cruise: None,
+                hold: false,
+            }),
+        };
+        let vehicle = Capability {
+            braking,
+            a_max: f64::INFINITY,
+            v_max: None,
+            lag,
+            heading: None,
+        };
+        Filter::new(&spec, vehicle, 0.02).unwrap().unwrap()
+    }
+
+    #[test]
+    fn a_pair_the_tests_without_roots_leave_out_the_exact_bounds_leave_out() {
+        let (mut far, mut left_out_far) = (0, 0);
+        for case in 0..30_000u64 {
+            let mut c = 0;
+            let mut r = || {
+                c += 1;
+                crate::random::uniform(11, case, 0, 0, c)
+            };
+            let (braking, lag) = (0.1 + 3.0 * r(), if case % 2 == 0 { 0.0 } else { r() });
+            let f = filter(braking, lag);
+            let mut v = || Vector([4.0 * r() - 2.0, 4.0 * r() - 2.0]);
+            let (mine, other, p) = (Moving::new(v()), Moving::new(v()), v());
+            // Also i at rest, and both alike.
+            let mine = match case % 7 {
+                0 => Moving::new(Vector::ZERO),
+                1 => Moving::new(p),
+                _ => mine,
+            };
+            let v2 = p.norm_squared();
+            let theirs = Moving {
+                p,
+                v2,
+                speed: v2.sqrt(),
+                inverse: 0.0,
+            };
+            let (required, acts_within) = (1.8 + r(), 0.1 + 3.0 * r());
+            let a = required + acts_within;
+            // A distance at random, or on one of the exact bounds' edges, where rounding decides.
+            let stops = (mine.v2 + v2) / (2.0 * braking) + (mine.speed + theirs.speed) * lag;
+            let drift =
+                stops.min((mine.p - p).norm() * (mine.speed.max(theirs.speed) / braking + lag));
+            let wobble = 1.0 + 1e-14 * (r() - 0.5);
+            let d = match case % 3 {
+                0 => 30.0 * r(),
+                1 => (a + stops) * wobble,
+                _ => (a + drift) * wobble,
+            };
+            let apart = Vector([d * 0.6, -d * 0.8]);
+            let d2 = apart.norm_squared();
+            let kept = |m: &Moving<2>| {
+                f.neighbour(apart, d2, required, m, &theirs, acts_within, Vector::ZERO)
+                    .is_some()
+            };
+            let left_out = |envelope: &Moving<2>, m: &Moving<2>| match f
+                .surely_stop_apart(d2, a, envelope, v2)
+            {
+                None => true,
+                Some(speed) => f.surely_drift_apart(d2, a, m, p, speed),
+            };
+            assert!(!(left_out(&mine, &mine) && kept(&mine)), "case {case}");
+            // Both of a torpedo's paths bounded at once.
+            let both = mine.faster(other);
+            assert!(!(left_out(&both, &mine) && kept(&mine)), "case {case}");
+            assert!(!(left_out(&both, &other) && kept(&other)), "case {case}");
+            if case % 3 == 0 && d > 2.0 * (a + stops) {
+                far += 1;
+                left_out_far += usize::from(left_out(&mine, &mine));
+            }
+        }
+        // And they do their work: a pair far beyond the bounds is left out without a root.
+        assert!(left_out_far > far * 9 / 10, "{left_out_far} of {far}");
+    }
 }
