@@ -307,13 +307,29 @@ impl Filter {
         if !self.hold || h.loiter <= 0.0 || h.radius <= 0.0 || count == 0 {
             return None;
         }
-        let radius =
-            (2.0 * h.radius).max(count as f64 * 2.0 * self.separation / std::f64::consts::TAU);
+        let speed = h.loiter.min(self.cruise);
+        let radius = self.ring_radius(h, speed, count, room);
         (radius + self.separation <= room).then_some(Ring {
             radius,
-            speed: h.loiter.min(self.cruise),
+            speed,
             count,
         })
+    }
+
+    /// The radius (m) of the ring on which `count` vehicles with limits `h` loiter at `speed` (m/s) in
+    /// a safe area of radius `room` (m): at least twice the tightest turn and 2·D_s of ring per vehicle;
+    /// beyond that, where the safe area has room, as much ring per vehicle as keeps two neighbouring
+    /// slot-holders' pair barrier idle (the separation kept, the activation distance and the stopping
+    /// distance at the ring's speed), so that the ring of a large fleet does not pack its vehicles
+    /// 2·D_s apart with their barriers acting on every step; no wider than leaves the separation and
+    /// a tightest turn's diameter inside the safe area.
+    fn ring_radius(&self, h: &Heading, speed: f64, count: usize, room: f64) -> f64 {
+        let (n, tau) = (count as f64, std::f64::consts::TAU);
+        let tightest = (2.0 * h.radius).max(n * 2.0 * self.separation / tau);
+        let stopping = speed * self.vehicle.lag + speed * speed / (2.0 * self.braking);
+        let idle = n * (self.separation + self.activation + stopping) / tau;
+        let widest = room - self.separation - 2.0 * h.radius;
+        tightest.max(idle.min(widest))
     }
 
     /// The largest speed (m/s) a torpedo's command is shaped to: its cruise speed, within its top speed.
