@@ -15,6 +15,7 @@ from scipy.optimize import fsolve
 import shoal
 from shoal import _core, reference
 from shoal.errors import ScenarioError
+from shoal.spec.defaults import safe_radius
 from shoal.spec.methods import apply_method
 from shoal.spec.vehicles import Remus100, remus100_parameters
 
@@ -164,17 +165,22 @@ def test_every_remus_arrives_without_a_collision(runs, name):
 def test_arrived_remus_vehicles_loiter_on_their_slots_of_one_ring_and_never_collide(runs):
     """paper-remus succeeds: every AUV in, no pair closer than the separation. Arrived, each REMUS flies
     its slot of one ring about the target (twice its tightest turn, 2 x 5.23 m), all counter-clockwise at
-    its steerage way (0.5 m/s), evenly spaced: the ring keeps the spacing, not a rest they cannot hold."""
+    its steerage way (0.5 m/s), evenly spaced: the ring keeps the spacing, not a rest they cannot hold. One
+    whose slot is not yet abreast of it waits outside the ring, circling with the others, rather than cut
+    across the ring to its slot."""
     run = runs["paper-remus"]
     m = run.metrics
     assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
     assert m["min_separation_m"] > m["required_separation_m"]
     last = run.positions[-1] - np.asarray(run.scenario.target.position)
     radius = np.linalg.norm(last, axis=1)
-    assert np.all(np.abs(radius - 2 * 1.569 / 0.3) < 1.5), radius
-    angles = np.sort(np.arctan2(last[:, 1], last[:, 0]))
-    gaps = np.diff(np.append(angles, angles[0] + 2 * np.pi))
-    assert np.all(np.abs(gaps - 2 * np.pi / len(angles)) < 0.15), gaps  # evenly spaced slots
+    ring = 2 * 1.569 / 0.3
+    on = np.abs(radius - ring) < 1.5
+    waiting = (radius > ring + m["required_separation_m"]) & (radius < run.scenario.target.safe_radius)
+    assert on.sum() >= len(radius) - 2 and np.all(on | waiting), radius
+    angles = np.arctan2(last[on, 1], last[on, 0])
+    phase = np.angle(np.exp(1j * (angles - angles[0]) * len(radius))) / len(radius)
+    assert np.all(np.abs(phase) < 0.15), phase  # each on a slot, evenly spaced
     v = run.velocities[-1]
     assert np.all(last[:, 0] * v[:, 1] - last[:, 1] * v[:, 0] > 0)  # all counter-clockwise
     assert np.all(np.abs(np.linalg.norm(v, axis=1) - 0.5) < 0.1)  # at steerage way
@@ -193,3 +199,26 @@ def test_the_remus_follows_the_command_shaped_for_it_and_lags_the_law_alone():
         achieved = np.diff(run.velocities, axis=0) / run.scenario.integrator.dt
         lags[shaped] = np.sqrt(np.mean(np.linalg.norm(run.controls[:-1] - achieved, axis=-1) ** 2))
     assert lags[True] < 0.2 < 0.5 < lags[False], lags  # m/s²
+
+
+def test_a_large_remus_fleet_loiters_on_a_ring_wide_enough_that_its_barriers_stay_idle():
+    """Twenty REMUSes arrived in a safe area of 33.7 m (real_water.py's fleets of 20) loiter on a ring
+    with as much room per vehicle as keeps neighbouring slot-holders' pair barriers idle (separation
+    1.8 m kept, activation 3 m, stopping from 0.5 m/s with 1 s of lag at 0.1 m/s²: 6.55 m of ring each,
+    radius 20.85 m), not on the 11.46 m ring of 2·D_s each, where they fly 3.6 m apart with the filter
+    acting on every step and pairs collide (111 collisions in real_water.py's field N=20 seed 0)."""
+    n = 20
+    data = shoal.Scenario.load("paper-remus").to_dict()
+    angle = 2 * np.pi * np.arange(n) / n
+    data.update(name="ring-of-20", obstacles=[], provenance={})
+    data["target"] = {"position": [0.0, 0.0], "safe_radius": safe_radius(n, 7.0)}
+    data["agents"] = {"positions": (24.0 * np.c_[np.cos(angle), np.sin(angle)]).tolist(),
+                      "velocities": (0.5 * np.c_[-np.sin(angle), np.cos(angle)]).tolist()}
+    data["integrator"] |= {"duration": 300.0, "record_every": 100}
+    run = shoal.simulate(shoal.Scenario.from_dict(data))
+    m = run.metrics
+    assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
+    ring = n * (1.8 + 3.0 + 0.5 * 1.0 + 0.5**2 / (2 * 0.1)) / (2 * np.pi)
+    radius = np.linalg.norm(run.positions[-1], axis=1)
+    assert np.all(np.abs(radius - ring) < 1.5), radius
+    assert m["filter"]["adjusted_steps"] < 0.01 * n * 300.0 / 0.02  # the barriers stay idle

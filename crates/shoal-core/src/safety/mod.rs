@@ -182,6 +182,11 @@ pub struct Ring {
     pub radius: f64,
     pub speed: f64,
     pub count: usize,
+    /// How far beyond the ring (m) a joining vehicle counts as outside it (the separation kept), and
+    /// the farthest from the centre (m) it circles while it waits for its slot (the safe area's edge
+    /// less the separation).
+    pub lane: f64,
+    pub outer: f64,
 }
 
 impl Ring {
@@ -206,7 +211,9 @@ impl Ring {
         slot.0[0] += self.radius * cos;
         slot.0[1] += self.radius * sin;
         (v.0[0], v.0[1]) = (-self.speed * sin, self.speed * cos);
-        let mut aim = v + (slot - q) * rate;
+        let mut aim = self
+            .wait(centre, q, angle)
+            .unwrap_or_else(|| v + (slot - q) * rate);
         if D == 3 {
             aim.0[2] = aim.0[2].clamp(-self.speed, self.speed);
         }
@@ -216,6 +223,32 @@ impl Ring {
         } else {
             aim
         }
+    }
+}
+
+impl Ring {
+    /// A vehicle outside the ring whose slot (at `angle`, rad) is more than half a slot's spacing from
+    /// it in angle would cut across the ring to reach it, nose to nose with the vehicles on it: it
+    /// circles the centre counter-clockwise instead, as they do, at the ring's speed and at its own
+    /// distance (at most `outer`), until its slot comes abreast, and then closes on it alongside the
+    /// others. None: it closes on its slot (see [`Ring::aim`]).
+    fn wait<const D: usize>(&self, centre: Vector<D>, q: Vector<D>, angle: f64) -> Option<Vector<D>> {
+        let (x, y) = (q.0[0] - centre.0[0], q.0[1] - centre.0[1]);
+        let r = x.hypot(y);
+        let off = (angle - y.atan2(x) + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        if r <= self.radius + self.lane || off.abs() <= std::f64::consts::PI / self.count as f64 {
+            return None;
+        }
+        let (cos, sin) = (x / r, y / r);
+        let inward = (r.min(self.outer) - r) * self.speed / r;
+        let mut v = Vector::ZERO;
+        v.0[0] = -self.speed * sin + inward * cos;
+        v.0[1] = self.speed * cos + inward * sin;
+        if D == 3 {
+            v.0[2] = (centre.0[2] - q.0[2]) * self.speed / self.radius;
+        }
+        Some(v)
     }
 }
 
@@ -313,6 +346,8 @@ impl Filter {
             radius,
             speed,
             count,
+            lane: self.separation,
+            outer: room - self.separation,
         })
     }
 
