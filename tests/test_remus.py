@@ -222,3 +222,19 @@ def test_a_large_remus_fleet_loiters_on_a_ring_wide_enough_that_its_barriers_sta
     radius = np.linalg.norm(run.positions[-1], axis=1)
     assert np.all(np.abs(radius - ring) < 1.5), radius
     assert m["filter"]["adjusted_steps"] < 0.01 * n * 300.0 / 0.02  # the barriers stay idle
+
+
+def test_remus_vehicles_joining_the_ring_wait_for_their_slots_instead_of_cutting_across_it():
+    """Ten REMUSes from rest on a 7 m grid to a target 60 m ahead: those whose slot on the loiter ring
+    is not abreast of them as they arrive circle outside the ring with it until it is. Cutting across
+    the ring to their slots (as before), one met an AUV on the ring nose to nose and the pair collided."""
+    n = 10
+    data = shoal.Scenario.load("paper-remus").to_dict()
+    starts = 7.0 * np.array([[i % 4, i // 4] for i in range(n)], dtype=float)
+    data.update(name="join-the-ring", obstacles=[], provenance={})
+    data["target"] = {"position": (starts.mean(axis=0) + [60.0, 0.0]).tolist(), "safe_radius": safe_radius(n, 7.0)}
+    data["agents"] = {"positions": starts.tolist()}
+    data["integrator"] |= {"duration": 600.0, "record_every": 500}
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
+    assert m["min_separation_m"] > m["required_separation_m"]
