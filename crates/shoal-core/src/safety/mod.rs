@@ -232,7 +232,12 @@ impl Ring {
     /// circles the centre counter-clockwise instead, as they do, at the ring's speed and at its own
     /// distance (at most `outer`), until its slot comes abreast, and then closes on it alongside the
     /// others. None: it closes on its slot (see [`Ring::aim`]).
-    fn wait<const D: usize>(&self, centre: Vector<D>, q: Vector<D>, angle: f64) -> Option<Vector<D>> {
+    fn wait<const D: usize>(
+        &self,
+        centre: Vector<D>,
+        q: Vector<D>,
+        angle: f64,
+    ) -> Option<Vector<D>> {
         let (x, y) = (q.0[0] - centre.0[0], q.0[1] - centre.0[1]);
         let r = x.hypot(y);
         let off = (angle - y.atan2(x) + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
