@@ -232,7 +232,8 @@ def test_remus_vehicles_joining_the_ring_wait_for_their_slots_instead_of_cutting
     data = shoal.Scenario.load("paper-remus").to_dict()
     starts = 7.0 * np.array([[i % 4, i // 4] for i in range(n)], dtype=float)
     data.update(name="join-the-ring", obstacles=[], provenance={})
-    data["target"] = {"position": (starts.mean(axis=0) + [60.0, 0.0]).tolist(), "safe_radius": safe_radius(n, 7.0)}
+    target = starts.mean(axis=0) + [60.0, 0.0]
+    data["target"] = {"position": target.tolist(), "safe_radius": safe_radius(n, 7.0)}
     data["agents"] = {"positions": starts.tolist()}
     data["integrator"] |= {"duration": 600.0, "record_every": 500}
     m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics

@@ -172,8 +172,9 @@ pub struct Own<const D: usize> {
 /// Where the vehicles that cannot rest (their fins turn them only as they move) loiter once arrived: one
 /// circle about their goal, all flying it counter-clockwise (seen from above) at the same speed, so
 /// that, once on it, they keep the spacing they joined it with by construction (the filter keeps it as
-/// they join). Its radius is twice the vehicle's tightest turn (half its turning left to hold the
-/// circle), or what gives every vehicle 2·D_s of it, whichever is larger; its speed the vehicle's
+/// they join). Its radius is at least twice the vehicle's tightest turn (half its turning left to hold
+/// the circle) and what gives every vehicle 2·D_s of it, more where the safe area has room
+/// ([`Filter::ring`]); its speed the vehicle's
 /// loiter speed (its steerage way; in 3-D no slower than it holds its depth). Two vehicles on it keep their chord apart, and their stopping paths (straight on along
 /// the tangents) only move apart, so the pair barriers between them hold by construction too.
 #[derive(Clone, Copy, Debug, PartialEq)]
