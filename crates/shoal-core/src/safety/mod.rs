@@ -207,8 +207,9 @@ pub struct Own<const D: usize> {
 /// Where the vehicles that cannot rest (their fins turn them only as they move) loiter once arrived: one
 /// circle about their goal, all flying it counter-clockwise (seen from above) at the same speed, so
 /// that, once on it, they keep the spacing they joined it with by construction (the filter keeps it as
-/// they join). Its radius is twice the vehicle's tightest turn (half its turning left to hold the
-/// circle), or what gives every vehicle 2·D_s of it, whichever is larger; its speed the vehicle's
+/// they join). Its radius is at least twice the vehicle's tightest turn (half its turning left to hold
+/// the circle) and what gives every vehicle 2·D_s of it, more where the safe area has room
+/// ([`Filter::ring`]); its speed the vehicle's
 /// loiter speed (its steerage way; in 3-D no slower than it holds its depth). Two vehicles on it keep their chord apart, and their stopping paths (straight on along
 /// the tangents) only move apart, so the pair barriers between them hold by construction too.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -217,6 +218,11 @@ pub struct Ring {
     pub radius: f64,
     pub speed: f64,
     pub count: usize,
+    /// How far beyond the ring (m) a joining vehicle counts as outside it (the separation kept), and
+    /// the farthest from the centre (m) it circles while it waits for its slot (the safe area's edge
+    /// less the separation).
+    pub lane: f64,
+    pub outer: f64,
 }
 
 impl Ring {
@@ -241,7 +247,9 @@ impl Ring {
         slot.0[0] += self.radius * cos;
         slot.0[1] += self.radius * sin;
         (v.0[0], v.0[1]) = (-self.speed * sin, self.speed * cos);
-        let mut aim = v + (slot - q) * rate;
+        let mut aim = self
+            .wait(centre, q, angle)
+            .unwrap_or_else(|| v + (slot - q) * rate);
         if D == 3 {
             aim.0[2] = aim.0[2].clamp(-self.speed, self.speed);
         }
@@ -251,6 +259,37 @@ impl Ring {
         } else {
             aim
         }
+    }
+}
+
+impl Ring {
+    /// A vehicle outside the ring whose slot (at `angle`, rad) is more than half a slot's spacing from
+    /// it in angle would cut across the ring to reach it, nose to nose with the vehicles on it: it
+    /// circles the centre counter-clockwise instead, as they do, at the ring's speed and at its own
+    /// distance (at most `outer`), until its slot comes abreast, and then closes on it alongside the
+    /// others. None: it closes on its slot (see [`Ring::aim`]).
+    fn wait<const D: usize>(
+        &self,
+        centre: Vector<D>,
+        q: Vector<D>,
+        angle: f64,
+    ) -> Option<Vector<D>> {
+        let (x, y) = (q.0[0] - centre.0[0], q.0[1] - centre.0[1]);
+        let r = x.hypot(y);
+        let off = (angle - y.atan2(x) + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        if r <= self.radius + self.lane || off.abs() <= std::f64::consts::PI / self.count as f64 {
+            return None;
+        }
+        let (cos, sin) = (x / r, y / r);
+        let inward = (r.min(self.outer) - r) * self.speed / r;
+        let mut v = Vector::ZERO;
+        v.0[0] = -self.speed * sin + inward * cos;
+        v.0[1] = self.speed * cos + inward * sin;
+        if D == 3 {
+            v.0[2] = (centre.0[2] - q.0[2]) * self.speed / self.radius;
+        }
+        Some(v)
     }
 }
 
@@ -345,13 +384,31 @@ impl Filter {
         if !self.hold || h.loiter <= 0.0 || h.radius <= 0.0 || count == 0 {
             return None;
         }
-        let radius =
-            (2.0 * h.radius).max(count as f64 * 2.0 * self.separation / std::f64::consts::TAU);
+        let speed = h.loiter.min(self.cruise);
+        let radius = self.ring_radius(h, speed, count, room);
         (radius + self.separation <= room).then_some(Ring {
             radius,
-            speed: h.loiter.min(self.cruise),
+            speed,
             count,
+            lane: self.separation,
+            outer: room - self.separation,
         })
+    }
+
+    /// The radius (m) of the ring on which `count` vehicles with limits `h` loiter at `speed` (m/s) in
+    /// a safe area of radius `room` (m): at least twice the tightest turn and 2·D_s of ring per vehicle;
+    /// beyond that, where the safe area has room, as much ring per vehicle as keeps two neighbouring
+    /// slot-holders' pair barrier idle (the separation kept, the activation distance and the stopping
+    /// distance at the ring's speed), so that the ring of a large fleet does not pack its vehicles
+    /// 2·D_s apart with their barriers acting on every step; no wider than leaves the separation and
+    /// a tightest turn's diameter inside the safe area.
+    fn ring_radius(&self, h: &Heading, speed: f64, count: usize, room: f64) -> f64 {
+        let (n, tau) = (count as f64, std::f64::consts::TAU);
+        let tightest = (2.0 * h.radius).max(n * 2.0 * self.separation / tau);
+        let stopping = speed * self.vehicle.lag + speed * speed / (2.0 * self.braking);
+        let idle = n * (self.separation + self.activation + stopping) / tau;
+        let widest = room - self.separation - 2.0 * h.radius;
+        tightest.max(idle.min(widest))
     }
 
     /// The largest speed (m/s) a torpedo's command is shaped to: its cruise speed, within its top speed.
