@@ -212,3 +212,94 @@ fn neighbours_either_side_of_a_ridge_are_led_round_one_side() {
     );
     assert!(g.goals()[0].0[0] < -20.0 && g.goals()[1].0[0] > 20.0);
 }
+
+/// A world flown by the paper's law (R1) with guidance at its defaults (clearance 2.8 m) but the cells' side
+/// `resolution` (m), among `obstacles` (JSON), toward `target` (JSON).
+fn paper_law_world<const D: usize>(obstacles: &str, target: &str, resolution: f64) -> World<D> {
+    let text = format!(
+        r#"{{"dim": {D}, "dt": 0.02, "target": {{"position": {target}, "safe_radius": 10.0}},
+            "obstacles": [{obstacles}],
+            "terms": [
+              {{"type": "exponential_attraction", "lambda": 50.0, "alpha_g": 5.0, "beta": 0.5, "m": 2.0, "l_g": 150.0}},
+              {{"type": "exponential_repulsion", "lambda": 50.0, "alpha_o": 1.0, "gamma": 2.0, "n": 2.0}},
+              {{"type": "damping", "c2_gamma": 0.21}}],
+            "guidance": {{"resolution": {resolution}, "clearance": 2.8}}}}"#
+    );
+    World::new(&WorldSpec::from_json(&text).unwrap()).unwrap()
+}
+
+/// The plan of `world` for `start` keeps its ways to where the law can fly, in one march: cells were
+/// taken out; no free cell with a way is one where the push opposes the way by more than the ratio;
+/// the start has a way; and (by fast marching) the field is bit for bit the one a plan made again over
+/// the grid with those cells taken out from the start gives, so each cell was tested on the field it
+/// keeps.
+fn check_one_march<const D: usize>(world: &World<D>, start: Vector<D>) {
+    let obstacles = world.obstacles_at(0.0);
+    let law = world
+        .flyability()
+        .expect("guidance keeps its ways flyable by default");
+    let target = world.law.target();
+    for algorithm in [Algorithm::FastMarching, Algorithm::Dijkstra] {
+        let mut s = world.guidance.clone().unwrap();
+        s.algorithm = algorithm;
+        let bounds = region(&s, &obstacles, &[start], target, world.safe_radius);
+        let p = Plan::new(
+            &s,
+            bounds,
+            &obstacles,
+            target,
+            world.safe_radius,
+            Some(&law),
+        )
+        .unwrap();
+        assert!(
+            p.strained_cells > 0,
+            "{algorithm:?}: the law takes out cells here"
+        );
+        let candidates = law.candidates(&p.grid, &obstacles, target, world.safe_radius);
+        let against = law.against(&p.grid, (&p.cost, &p.steer), &candidates);
+        assert!(
+            against.is_empty(),
+            "{algorithm:?}: {} cells the law cannot fly",
+            against.len()
+        );
+        assert!(
+            p.reach(start, Some((&law, &obstacles))).is_ok(),
+            "{algorithm:?}"
+        );
+        if algorithm == Algorithm::FastMarching {
+            let again = p.replanned(&obstacles);
+            assert_eq!(again.grid.cells, p.grid.cells);
+            let bits = |c: &[f64]| c.iter().map(|t| t.to_bits()).collect::<Vec<_>>();
+            assert!(bits(&again.cost) == bits(&p.cost), "the same T");
+            let steer =
+                |s: &[[f32; D]]| s.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert!(steer(&again.steer) == steer(&p.steer), "the same steering");
+        }
+    }
+}
+
+#[test]
+fn ways_the_law_can_fly_are_planned_in_one_march_in_2d() {
+    // A row of discs across the way, 10 m gaps between them: the paper's repulsion pushes harder there
+    // than the attraction pulls.
+    let discs: Vec<String> = (-3..=3)
+        .map(|k| {
+            format!(
+                r#"{{"type": "disc", "centre": [{}, 100.0], "radius": 5.0}}"#,
+                20 * k
+            )
+        })
+        .collect();
+    let world = paper_law_world::<2>(&discs.join(","), "[0.0, 250.0]", 1.0);
+    check_one_march(&world, Vector([0.0, 0.0]));
+}
+
+#[test]
+fn ways_the_law_can_fly_are_planned_in_one_march_in_3d() {
+    // A water column 30 m deep, a barrier from the seabed up to 8 m under the surface.
+    let obstacles = r#"{"type": "seabed", "depth": 30.0}, {"type": "surface"},
+        {"type": "box", "min": [-30.0, 50.0, -35.0], "max": [30.0, 54.0, -8.0]}"#;
+    let world = paper_law_world::<3>(obstacles, "[0.0, 110.0, -15.0]", 2.0);
+    check_one_march(&world, Vector([0.0, 0.0, -15.0]));
+}

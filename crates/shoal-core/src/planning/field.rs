@@ -81,13 +81,24 @@ pub fn move_allowed<const D: usize>(
     Some(j)
 }
 
+/// A test a free cell must pass as phase 1 reaches it, given the grid and T (final for the cell and
+/// every cell below it); a cell it fails is taken out (see [`navigation_field`]).
+pub type Keep<'a, const D: usize> = &'a mut dyn FnMut(&Grid<D>, &[f64], usize) -> bool;
+
 /// Computes T over `grid` for the target (m) and its safe radius (m). Returns T (m, ∞ where no way),
 /// one value per cell.
+///
+/// With `keep`, phase 1 puts each free cell to it as the cell is reached (popped: its T and every lower
+/// T are final, and no other cell has read it yet): a cell it fails becomes a margin cell, flagged in
+/// [`Grid::strained`], before any cell reads it. By fast marching the field is then exactly the one
+/// over the grid with those cells margin from the start, in one march (by Dijkstra, a diagonal move
+/// made before a cell beside it was taken out stays: that cell still keeps the clearance).
 pub fn navigation_field<const D: usize>(
-    grid: &Grid<D>,
+    grid: &mut Grid<D>,
     target: Vector<D>,
     safe_radius: f64,
     algorithm: Algorithm,
+    keep: Option<Keep<D>>,
 ) -> Vec<f64> {
     let n = grid.len();
     let mut cost = vec![f64::INFINITY; n];
@@ -107,17 +118,27 @@ pub fn navigation_field<const D: usize>(
     for &i in &seeds {
         cost[i] = (grid.centre(i) - target).norm();
     }
-    march(grid, &mut cost, &mut done, &seeds, FREE, 1.0, algorithm);
-    // Phase 2: from the free cells reached that touch the margin.
-    let offsets = neighbour_offsets::<D>();
-    let seeds: Vec<usize> = (0..n)
-        .filter(|&i| {
-            done[i]
-                && offsets
-                    .iter()
-                    .any(|&(o, _)| grid.shifted(i, o).is_some_and(|j| grid.cells[j] == MARGIN))
-        })
+    let refused = march(
+        grid, &mut cost, &mut done, &seeds, FREE, 1.0, algorithm, keep,
+    );
+    if !refused.is_empty() {
+        for &i in &refused {
+            cost[i] = f64::INFINITY;
+        }
+        grid.strain(&refused);
+    }
+    // Phase 2: from the free cells reached that touch the margin (found from the margin cells, fewer).
+    let offsets: Vec<[i8; D]> = neighbour_offsets::<D>()
+        .into_iter()
+        .map(|(o, _)| o)
         .collect();
+    let mut touches = vec![false; n];
+    for i in (0..n).filter(|&i| grid.cells[i] == MARGIN) {
+        for j in grid.around(i, &offsets) {
+            touches[j] |= done[j];
+        }
+    }
+    let seeds: Vec<usize> = (0..n).filter(|&i| touches[i]).collect();
     for &i in &seeds {
         done[i] = false;
     }
@@ -129,6 +150,7 @@ pub fn navigation_field<const D: usize>(
         MARGIN,
         MARGIN_SLOWNESS,
         algorithm,
+        None,
     );
     cost
 }
@@ -173,16 +195,20 @@ pub(super) fn safe_area_cells<const D: usize>(
 
 /// Marches outward from `seeds` (their T set) over the cells of class `class`, with the given slowness
 /// (m of way per m of grid). Cells already `done` are known values that never change; every cell
-/// reached is `done` on return.
+/// reached is `done` on return, but those `keep` fails as they are reached: they become margin cells
+/// (their T left stale) and are returned.
+#[allow(clippy::too_many_arguments)]
 fn march<const D: usize>(
-    grid: &Grid<D>,
+    grid: &mut Grid<D>,
     cost: &mut [f64],
     done: &mut [bool],
     seeds: &[usize],
     class: u8,
     slowness: f64,
     algorithm: Algorithm,
-) {
+    mut keep: Option<Keep<D>>,
+) -> Vec<usize> {
+    let mut refused = Vec::new();
     let mut heap: BinaryHeap<Reverse<Key>> =
         seeds.iter().map(|&i| Reverse(Key(cost[i], i))).collect();
     let offsets = neighbour_offsets::<D>();
@@ -191,18 +217,29 @@ fn march<const D: usize>(
         if done[i] || t > cost[i] {
             continue;
         }
+        if let Some(keep) = keep.as_mut() {
+            if !keep(grid, cost, i) {
+                // Its heap entries are stale now (none is below its T), and no cell reads it again.
+                grid.cells[i] = MARGIN;
+                refused.push(i);
+                continue;
+            }
+        }
         done[i] = true;
         match algorithm {
             Algorithm::FastMarching => {
+                let c = grid.coords(i);
                 for k in 0..D {
                     for dir in [-1, 1] {
-                        let Some(j) = grid.face(i, k, dir) else {
+                        let Some(j) = grid.face_at(i, c, k, dir) else {
                             continue;
                         };
                         if done[j] || grid.cells[j] != class {
                             continue;
                         }
-                        let t = eikonal(grid, cost, done, j, step);
+                        let mut cj = c;
+                        cj[k] = if dir < 0 { c[k] - 1 } else { c[k] + 1 };
+                        let t = eikonal(grid, cost, done, (j, cj), step);
                         if t < cost[j] {
                             cost[j] = t;
                             heap.push(Reverse(Key(t, j)));
@@ -228,15 +265,22 @@ fn march<const D: usize>(
             }
         }
     }
+    refused
 }
 
-/// The first-order upwind solution at cell j of Σ_k ((T − a_k)⁺)² = f², with a_k the smaller known
-/// value of its two neighbours along axis k and f = h × slowness.
-fn eikonal<const D: usize>(grid: &Grid<D>, cost: &[f64], done: &[bool], j: usize, f: f64) -> f64 {
+/// The first-order upwind solution at cell j (at coordinates c) of Σ_k ((T − a_k)⁺)² = f², with a_k
+/// the smaller known value of its two neighbours along axis k and f = h × slowness.
+fn eikonal<const D: usize>(
+    grid: &Grid<D>,
+    cost: &[f64],
+    done: &[bool],
+    (j, c): (usize, [usize; D]),
+    f: f64,
+) -> f64 {
     let mut a = [f64::INFINITY; D];
     for (k, ak) in a.iter_mut().enumerate() {
         for dir in [-1, 1] {
-            if let Some(m) = grid.face(j, k, dir) {
+            if let Some(m) = grid.face_at(j, c, k, dir) {
                 if done[m] && grid.cells[m] != BLOCKED {
                     *ak = ak.min(cost[m]);
                 }

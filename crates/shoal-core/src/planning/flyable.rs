@@ -8,20 +8,17 @@
 //! way, u·d̂ ≥ (1 − ratio)·pull > 0, so T falls along the motion and no AUV alone can stop there. Where
 //! it is larger, the law may hold the AUV still in front of a gap that is wide enough for the clearance.
 //!
-//! So a plan is made in rounds: the field over the cells free by the clearance, then the free cells
-//! where the push opposes the field's descent by more than `ratio`·pull are taken out (they become
-//! margin cells, flagged as strained) and the field is computed again, until no free cell is taken out.
-//! Every way of the final field passes only where the law makes progress along it, and a passage
-//! narrower than what the law can fly is not planned through.
+//! So the field's march tests each free cell as it reaches it (its T and its steering are final then:
+//! they read only cells below it): a cell where the push opposes the field's descent by more than
+//! `ratio`·pull is taken out (it becomes a margin cell, flagged as strained) before any other cell reads
+//! it, and the field goes round it. Every way of the field passes only where the law makes progress
+//! along it, and a passage narrower than what the law can fly is not planned through.
 
 use super::grid::{Grid, FREE, MARGIN};
 use crate::control::{Law, Neighbourhood};
 use crate::obstacles::{Obstacle, Obstacles};
 use crate::parallel;
 use crate::vector::Vector;
-
-/// Most rounds of taking cells out; the free set only shrinks, and a few rounds settle it.
-pub const MAX_ROUNDS: usize = 32;
 
 /// The law and the obstacle index it acts through, with the largest push-to-pull ratio a way may pass.
 #[derive(Clone, Copy)]
@@ -116,9 +113,31 @@ impl<'a, const D: usize> Flyability<'a, D> {
         found.into_iter().flatten().collect()
     }
 
+    /// Whether the candidate's push, if it is still free, opposes its steering `s` (see
+    /// [`super::Plan::steering`]) by more than `ratio` times the pull toward a goal T ahead (`cost`: the
+    /// field's T).
+    pub fn opposes(
+        &self,
+        grid: &Grid<D>,
+        cost: &[f64],
+        (i, push): Candidate<D>,
+        s: [f32; D],
+    ) -> bool {
+        if grid.cells[i] != FREE || !s[0].is_finite() {
+            return false;
+        }
+        let descent = Vector(s.map(f64::from));
+        let norm = descent.norm();
+        if norm == 0.0 {
+            return false;
+        }
+        let pull = self.pull(grid.centre(i), cost[i]);
+        -push.dot(descent) / norm > self.ratio * pull
+    }
+
     /// The candidates still free where the push opposes the field's descent by more than `ratio` times
-    /// the pull toward a goal T ahead (`steer` and `cost`: the field's steering and T, see
-    /// [`super::Plan`]).
+    /// the pull (`steer` and `cost`: the field's steering and T, see [`super::Plan`]): none in a plan
+    /// made with this law.
     pub fn against(
         &self,
         grid: &Grid<D>,
@@ -126,18 +145,9 @@ impl<'a, const D: usize> Flyability<'a, D> {
         candidates: &[Candidate<D>],
     ) -> Vec<usize> {
         let out = parallel::map(candidates.len(), 256, |k| {
-            let (i, push) = candidates[k];
-            let s = steer[i];
-            if grid.cells[i] != FREE || !s[0].is_finite() {
-                return None;
-            }
-            let descent = Vector(s.map(f64::from));
-            let norm = descent.norm();
-            if norm == 0.0 {
-                return None;
-            }
-            let pull = self.pull(grid.centre(i), cost[i]);
-            (-push.dot(descent) / norm > self.ratio * pull).then_some(i)
+            let i = candidates[k].0;
+            self.opposes(grid, cost, candidates[k], steer[i])
+                .then_some(i)
         });
         out.into_iter().flatten().collect()
     }

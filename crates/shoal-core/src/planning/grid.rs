@@ -173,6 +173,41 @@ impl<const D: usize> Grid<D> {
         self.shifted(i, offset)
     }
 
+    /// As [`Grid::face`], for cell i at coordinates `c` (its [`Grid::coords`], known to the caller).
+    #[inline]
+    pub fn face_at(&self, i: usize, c: [usize; D], axis: usize, dir: i8) -> Option<usize> {
+        match dir {
+            -1 if c[axis] == 0 => None,
+            1 if c[axis] + 1 == self.size[axis] => None,
+            -1 => Some(i - self.stride[axis]),
+            _ => Some(i + self.stride[axis]),
+        }
+    }
+
+    /// The cells `offsets` (each −1, 0 or 1 per axis) from cell i that lie in the region, in the
+    /// order given: [`Grid::shifted`] of each, with i's coordinates found once.
+    #[inline]
+    pub fn around<'a>(
+        &'a self,
+        i: usize,
+        offsets: &'a [[i8; D]],
+    ) -> impl Iterator<Item = usize> + 'a {
+        let c = self.coords(i);
+        offsets.iter().filter_map(move |o| {
+            let mut j = i;
+            for k in 0..D {
+                match o[k] {
+                    -1 if c[k] == 0 => return None,
+                    1 if c[k] + 1 == self.size[k] => return None,
+                    -1 => j -= self.stride[k],
+                    1 => j += self.stride[k],
+                    _ => {}
+                }
+            }
+            Some(j)
+        })
+    }
+
     /// Classifies every cell from the obstacles where they are, for the required clearance c (m). Each
     /// obstacle is looked at only over the cells its bounds reach (every cell for a plane); rows of
     /// cells are classified in parallel.

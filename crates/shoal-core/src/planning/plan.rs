@@ -2,7 +2,7 @@
 //! and what the guidance asks of them: each AUV's goal, whether a start has a way, the way drawn.
 
 use super::field::{move_allowed, navigation_field, neighbour_offsets};
-use super::flyable::{Flyability, MAX_ROUNDS};
+use super::flyable::Flyability;
 use super::grid::{Grid, BLOCKED, FREE, MARGIN};
 use super::spec::{Algorithm, GuidanceSpec};
 use crate::error::Result;
@@ -159,21 +159,13 @@ impl<const D: usize> Plan<D> {
                     .collect();
                 strained_cells = still.len();
                 grid.strain(&still);
-                Self::field(&grid, target, safe_radius, a)
+                Self::field(&mut grid, target, safe_radius, a)
             }
-            (Ok(a), None) => Self::field(&grid, target, safe_radius, a),
+            (Ok(a), None) => Self::field(&mut grid, target, safe_radius, a),
             (Ok(a), Some(law)) => {
-                let candidates = law.candidates(&grid, obstacles, target, safe_radius);
-                let mut field = Self::field(&grid, target, safe_radius, a);
-                for _ in 0..MAX_ROUNDS {
-                    let against = law.against(&grid, (&field.0, &field.1), &candidates);
-                    if against.is_empty() {
-                        break;
-                    }
-                    strained_cells += against.len();
-                    grid.strain(&against);
-                    field = Self::field(&grid, target, safe_radius, a);
-                }
+                let field =
+                    Self::flyable_field(&mut grid, obstacles, (target, safe_radius), a, law);
+                strained_cells = grid.strained.iter().filter(|&&s| s).count();
                 field
             }
             (Err(_), _) => (vec![f64::INFINITY; grid.len()], Vec::new()),
@@ -194,19 +186,66 @@ impl<const D: usize> Plan<D> {
         }
     }
 
+    /// The field T over `grid` and each cell's steering, its ways kept to where `law` can fly (see
+    /// [`super::flyable`]). First the cells the law cannot fly on the field over every cell free by
+    /// the clearance are taken out; then, in a second march, each candidate left is tested as the
+    /// march reaches it, by the steering it keeps (its upwind neighbours are final then, see
+    /// [`navigation_field`]), and taken out there if it fails: no round of marches follows.
+    fn flyable_field(
+        grid: &mut Grid<D>,
+        obstacles: &[Obstacle<D>],
+        (target, safe_radius): (Vector<D>, f64),
+        algorithm: Algorithm,
+        law: &Flyability<D>,
+    ) -> (Vec<f64>, Vec<[f32; D]>) {
+        let candidates = law.candidates(grid, obstacles, target, safe_radius);
+        let field = Self::field(grid, target, safe_radius, algorithm);
+        let first = law.against(grid, (&field.0, &field.1), &candidates);
+        if first.is_empty() {
+            return field;
+        }
+        drop(field);
+        grid.strain(&first);
+        let mut candidate = vec![false; grid.len()];
+        for &(i, _) in &candidates {
+            candidate[i] = true;
+        }
+        // Each reached cell's steering, as the march reaches it: a free cell's for good.
+        let mut raw = vec![[f32::NAN; D]; grid.len()];
+        let mut keep = |g: &Grid<D>, cost: &[f64], i: usize| {
+            raw[i] = Self::steering(g, cost, i);
+            if !candidate[i] {
+                return true;
+            }
+            let k = candidates.partition_point(|c| c.0 < i);
+            let s = Self::off_crest(g, cost, &raw, i);
+            !law.opposes(g, cost, candidates[k], s)
+        };
+        let cost = navigation_field(grid, target, safe_radius, algorithm, Some(&mut keep));
+        let steer = Self::steer(grid, &cost, Some(&raw));
+        (cost, steer)
+    }
+
     /// The field T over `grid` and each cell's steering (see [`Plan::steering`]).
     fn field(
-        grid: &Grid<D>,
+        grid: &mut Grid<D>,
         target: Vector<D>,
         safe_radius: f64,
         algorithm: Algorithm,
     ) -> (Vec<f64>, Vec<[f32; D]>) {
-        let cost = navigation_field(grid, target, safe_radius, algorithm);
-        let steer = parallel::map(grid.len(), 4096, |i| Self::steering(grid, &cost, i));
-        let steer = parallel::map(grid.len(), 4096, |i| {
-            Self::off_crest(grid, &cost, &steer, i)
-        });
+        let cost = navigation_field(grid, target, safe_radius, algorithm, None);
+        let steer = Self::steer(grid, &cost, None);
         (cost, steer)
+    }
+
+    /// Each cell's steering in the field T = `cost` over `grid`; `free`: the free cells' upwind
+    /// steering, known already.
+    fn steer(grid: &Grid<D>, cost: &[f64], free: Option<&[[f32; D]]>) -> Vec<[f32; D]> {
+        let steer = parallel::map(grid.len(), 4096, |i| match free {
+            Some(known) if grid.cells[i] == FREE => known[i],
+            _ => Self::steering(grid, cost, i),
+        });
+        parallel::map(grid.len(), 4096, |i| Self::off_crest(grid, cost, &steer, i))
     }
 
     /// The same region and field computed again among the obstacles where they are now. The cells the
@@ -262,11 +301,11 @@ impl<const D: usize> Plan<D> {
     /// Cell i's upwind neighbours: along each axis, the smaller face neighbour if it is below T (a free
     /// cell reads only free neighbours), with its side (−1 or 1).
     fn upwind(grid: &Grid<D>, cost: &[f64], i: usize) -> [Option<(usize, f64)>; D] {
-        let (class, t) = (grid.cells[i], cost[i]);
+        let (class, t, c) = (grid.cells[i], cost[i], grid.coords(i));
         std::array::from_fn(|k| {
             let mut best: Option<(usize, f64)> = None;
             for dir in [-1i8, 1] {
-                if let Some(j) = grid.face(i, k, dir) {
+                if let Some(j) = grid.face_at(i, c, k, dir) {
                     let lower = best.map_or(t, |(b, _)| cost[b]);
                     if grid.cells[j] <= class && cost[j] < lower {
                         best = Some((j, dir as f64));
@@ -341,29 +380,32 @@ impl<const D: usize> Plan<D> {
     /// target's surroundings): only there can two AUVs within `range` of each other steer apart.
     pub fn parting_zone(&self, range: f64) -> Vec<bool> {
         let g = &self.grid;
-        let offsets = neighbour_offsets::<D>();
+        let offsets: Vec<[i8; D]> = neighbour_offsets::<D>()
+            .into_iter()
+            .map(|(o, _)| o)
+            .collect();
         let steers = |s: &[f32; D]| s[0].is_finite();
         let mut zone = parallel::map(g.len(), 4096, |i| {
             let a = &self.steer[i];
             steers(a)
-                && offsets.iter().any(|&(o, _)| {
-                    g.shifted(i, o).is_some_and(|j| {
-                        let b = &self.steer[j];
-                        steers(b) && (0..D).map(|k| a[k] * b[k]).sum::<f32>() < 0.0
-                    })
+                && g.around(i, &offsets).any(|j| {
+                    let b = &self.steer[j];
+                    steers(b) && (0..D).map(|k| a[k] * b[k]).sum::<f32>() < 0.0
                 })
         });
         // Widened by `range` along each axis in turn (a box: the Chebyshev ball).
         let reach = (range / g.h).ceil() as usize + 1;
         let mut gap = vec![usize::MAX; g.len()];
         for axis in 0..D {
-            let stride = g.stride(axis);
-            for start in (0..g.len()).filter(|&i| g.coords(i)[axis] == 0) {
-                let line: Vec<usize> = (0..g.size[axis]).map(|k| start + k * stride).collect();
+            let (stride, m) = (g.stride(axis), g.size[axis]);
+            // One line from each cell whose coordinate along `axis` is 0.
+            let starts = (0..g.len() / (stride * m))
+                .flat_map(|outer| (0..stride).map(move |inner| outer * stride * m + inner));
+            for start in starts {
                 for backward in [false, true] {
                     let mut since = usize::MAX;
-                    for k in 0..line.len() {
-                        let i = line[if backward { line.len() - 1 - k } else { k }];
+                    for k in 0..m {
+                        let i = start + stride * if backward { m - 1 - k } else { k };
                         since = if zone[i] { 0 } else { since.saturating_add(1) };
                         gap[i] = gap[i].min(since);
                     }
