@@ -8,11 +8,13 @@
 //! way, u·d̂ ≥ (1 − ratio)·pull > 0, so T falls along the motion and no AUV alone can stop there. Where
 //! it is larger, the law may hold the AUV still in front of a gap that is wide enough for the clearance.
 //!
-//! So the field's march tests each free cell as it reaches it (its T and its steering are final then:
-//! they read only cells below it): a cell where the push opposes the field's descent by more than
-//! `ratio`·pull is taken out (it becomes a margin cell, flagged as strained) before any other cell reads
-//! it, and the field goes round it. Every way of the field passes only where the law makes progress
-//! along it, and a passage narrower than what the law can fly is not planned through.
+//! So a plan is made in two marches: the field over the cells free by the clearance, whose free cells
+//! where the push opposes the field's descent by more than `ratio`·pull are taken out (they become
+//! margin cells, flagged as strained); then a march that tests each free cell left as it reaches it
+//! (its T and its steering are final then: they read only cells below it) and takes it out, before any
+//! other cell reads it, where it fails, so the field goes round it. Every way of the field passes only
+//! where the law makes progress along it, and a passage narrower than what the law can fly is not
+//! planned through.
 
 use super::grid::{Grid, FREE, MARGIN};
 use crate::control::{Law, Neighbourhood};
