@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import pytest
 
@@ -200,7 +201,8 @@ def _hole(recover: bool) -> shoal.Scenario:
     without it, hold still. A disc 90 m off to the side bounds their goal region short of the seventh's
     goal, so that goal makes a region of its own (without the disc the seven goals are one region, and the
     seventh, within it, is steered without the formation term from the start); its way keeps 85 m from
-    the disc."""
+    the disc. The two of the six ahead of it step aside to make room and hold off its line; its formation
+    term still binds it among the six."""
     ring = [[7.0 * math.cos(k * math.pi / 3), 7.0 * math.sin(k * math.pi / 3)] for k in range(6)]
     data = {"name": "hole", "target": {"position": [0.0, 100.0], "safe_radius": 2.0},
             "obstacles": [{"centre": [-90.0, 0.0], "radius": 5.0}],
@@ -213,7 +215,9 @@ def _hole(recover: bool) -> shoal.Scenario:
 def test_an_auv_held_among_auvs_settled_at_their_own_goals_is_let_through():
     held = shoal.simulate(_hole(recover=False)).metrics
     assert held["outcome"] == "stalled" and held["stalled"] == [6] and held["arrived"] == 6
-    assert "held among 6 AUVs that have arrived at their own goals" in held["stall_events"][0]["cause"]
+    # Six, or five: one of the two making room, swinging about its goal, may be counted out that instant.
+    cause = held["stall_events"][0]["cause"]
+    assert re.match(r"held among [56] AUVs that have arrived at their own goals", cause), cause
     m = shoal.simulate(_hole(recover=True)).metrics
     assert m["outcome"] == "success" and m["collisions"] == 0 and m["arrived"] == 7
     let_through = [e for e in m["stall_events"] if e["recovery"].startswith("let through")]

@@ -3,8 +3,11 @@
 //! stalled. Stalled AUVs near each other are one stall event, reported with where, since when and its
 //! likely cause (the narrowest passage on their way ahead: "in front of a 10.6 m gap between obstacles
 //! 2 and 3"); with guidance the step's escape stage then tries to recover, by planning again with that
-//! passage closed (see [`crate::planning::Guidance::replace_plan`]). What could not be recovered is in
-//! the run's report.
+//! passage closed (see [`crate::planning::Guidance::replace_plan`]). A stall that lasts is examined again
+//! after every further window without progress (what held it may have gone, or the AUV been carried
+//! elsewhere); found held by another cause, or recovered from otherwise, its AUVs leave their event for a
+//! new one (from the same `since_s`), and the old one ends. What could not be recovered is in the run's
+//! report.
 //!
 //! Progress is measured along the AUV's way: the fall of the field's T between two checks under the
 //! plan in force (with guidance), else of the straight distance to its goal. The checks run once a
@@ -100,11 +103,12 @@ pub struct Stalls<const D: usize> {
     every: u64,
     dt: f64,
     /// Per AUV: where it was at the last check, the progress gained (m) since its window began, the step
-    /// at which it began, and the event it is stalled in.
+    /// at which it began, the event it is stalled in, and the step at which it was last examined.
     last: Vec<Vector<D>>,
     gained: Vec<f64>,
     since: Vec<u64>,
     event: Vec<Option<u32>>,
+    examined: Vec<u64>,
     pub events: Vec<StallEvent>,
 }
 
@@ -119,6 +123,7 @@ impl<const D: usize> Stalls<D> {
             gained: vec![0.0; n],
             since: vec![0; n],
             event: vec![None; n],
+            examined: vec![0; n],
             events: Vec::new(),
         }
     }
@@ -135,7 +140,8 @@ impl<const D: usize> Stalls<D> {
     /// At a check (step `step`): each AUV's progress since the last one, `to_go(i, q)` being how far
     /// (m) AUV i at q still has to go along its way (None where that is not known: the straight distance
     /// to its goal `homes[i]` then) and `arrived[i]` whether it is within its safe area. Ends the stalls
-    /// of AUVs that progress again or arrive. Returns the AUVs newly stalled, in index order.
+    /// of AUVs that progress again or arrive. Returns the AUVs newly stalled and those whose stall has
+    /// lasted another window since they were last examined, in index order.
     pub fn check(
         &mut self,
         step: u64,
@@ -162,7 +168,11 @@ impl<const D: usize> Stalls<D> {
                 }
                 continue;
             }
-            if self.event[i].is_none() && step - self.since[i] >= window {
+            let last = match self.event[i] {
+                None => self.since[i],
+                Some(_) => self.examined[i],
+            };
+            if step - last >= window {
                 newly.push(i);
             }
         }
@@ -171,6 +181,8 @@ impl<const D: usize> Stalls<D> {
 
     /// Records a stall event of `auvs` (stalled since their windows began) at step `step`: where, the
     /// likely `cause`, the `recovery` tried. With `recovered`, their watches start again (a new way).
+    /// AUVs examined again whose events already say as much stay in them; otherwise they leave them for
+    /// the new one.
     pub fn record(
         &mut self,
         step: u64,
@@ -180,6 +192,22 @@ impl<const D: usize> Stalls<D> {
         recovery: String,
         recovered: bool,
     ) {
+        for &i in auvs {
+            self.examined[i] = step;
+        }
+        let same = |e: &Option<u32>| {
+            e.is_some_and(|e| {
+                let e = &self.events[e as usize];
+                e.cause == cause && e.recovery == recovery
+            })
+        };
+        if auvs.iter().all(|&i| same(&self.event[i])) {
+            return;
+        }
+        let left: Vec<u32> = auvs.iter().filter_map(|&i| self.event[i].take()).collect();
+        for e in left {
+            self.end(e as usize, step);
+        }
         let k = self.events.len() as u32;
         let centre =
             auvs.iter().fold(Vector::<D>::ZERO, |a, &i| a + q[i]) * (1.0 / auvs.len() as f64);
@@ -203,7 +231,7 @@ impl<const D: usize> Stalls<D> {
 
     /// Ends event e at step `step` once none of its AUVs is stalled in it any more.
     fn end(&mut self, e: usize, step: u64) {
-        if !self.event.contains(&Some(e as u32)) {
+        if self.events[e].ended_s.is_none() && !self.event.contains(&Some(e as u32)) {
             self.events[e].ended_s = Some(step as f64 * self.dt);
         }
     }
@@ -284,6 +312,41 @@ mod tests {
         assert_eq!(report.stalled_since_s, vec![Some(0.0), None]);
         assert_eq!(report.events.len(), 1);
         assert_eq!(report.events[0].ended_s, None);
+    }
+
+    /// A stall not recovered from is examined again after every further window: the same cause
+    /// records nothing new; another cause (what held it has gone, or it was carried elsewhere) moves
+    /// the AUV to a new event from the same start, and the old one ends.
+    #[test]
+    fn a_lasting_stall_is_examined_again_every_window() {
+        let dt = 1.0;
+        let home = [Vector([100.0, 0.0])];
+        let q = vec![Vector([0.0, 0.0])];
+        let mut stalls = Stalls::new(&StallSpec::default(), &q, dt);
+        let mut examined = Vec::new();
+        for step in 1..=100u64 {
+            let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
+            if newly.is_empty() {
+                continue;
+            }
+            examined.push(step);
+            let cause = if step < 60 {
+                "against obstacle 0"
+            } else {
+                "held among 3 AUVs"
+            };
+            stalls.record(step, &q, &newly, cause.into(), "none".into(), false);
+        }
+        assert_eq!(examined, vec![30, 60, 90]);
+        let report = stalls.report();
+        assert_eq!(report.events.len(), 2);
+        assert_eq!(report.events[0].ended_s, Some(60.0));
+        assert_eq!(report.events[1].cause, "held among 3 AUVs");
+        assert_eq!(
+            (report.events[1].since_s, report.events[1].ended_s),
+            (0.0, None)
+        );
+        assert_eq!(report.stalled, vec![true]);
     }
 
     #[test]

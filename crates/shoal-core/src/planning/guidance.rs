@@ -19,8 +19,11 @@
 //! ([`Plan::parting_zone`]), near the ridges, so elsewhere an AUV's goal costs one lookup.
 //!
 //! **Room for those still coming.** With goals of their own, an AUV that has arrived steps aside, by one
-//! lattice spacing across the other's way, while a neighbour that has not arrived and is slower than
-//! [`YIELD_SPEED`] heads at it; it goes back to its goal once no one does.
+//! lattice spacing across the other's way, while it is in the way of a neighbour that has not arrived
+//! and is slower than [`YIELD_SPEED`]: ahead of it and nearer than [`IN_THE_WAY`] to its straight line to
+//! its goal. It goes back to its goal once it is in no one's way; until it is back in its goal's safe
+//! area it still makes room, so it holds about [`IN_THE_WAY`] off the other's line rather than swinging
+//! back into it.
 
 use super::flyable::Flyability;
 use super::grid::FREE;
@@ -36,6 +39,13 @@ use std::sync::Arc;
 /// Below this speed (m/s) a neighbour that has not arrived and heads at an AUV that has is waiting for
 /// it to make room.
 pub const YIELD_SPEED: f64 = 0.5;
+
+/// How near (m) to a waiting neighbour's straight line to its goal an AUV that has arrived is in its way
+/// (and the least distance it steps aside): wider than two hulls and the filter's margin, so that where
+/// it holds, at this distance off the line, the other passes. A cone of directions instead (within 45° of
+/// the way, as before) held AUVs pressed against its edge: the one that arrived stepped back into the way
+/// as soon as the other, sliding round it, took it out of the cone.
+pub const IN_THE_WAY: f64 = 5.0;
 
 /// What an AUV last read from its plan: its cell, the cell's steering, the cell's T (m).
 #[derive(Clone, Copy, Debug)]
@@ -103,7 +113,7 @@ pub struct Guidance<const D: usize> {
     /// Per AUV, the goal its own cell gives (before it may follow a neighbour's way).
     own: Vec<Vector<D>>,
     /// Per AUV with a goal of its own, whether it has come to its goal's region (or its goal's safe
-    /// area), where the law steers it without the formation term.
+    /// area) since the first plan, where the law steers it without the formation term from then on.
     settling: Vec<bool>,
     /// Per AUV, whether it was stalled where AUVs that have arrived hold it (outside its goal's full
     /// safe area, or among AUVs settled at goals of their own) and is let in (see
@@ -111,6 +121,9 @@ pub struct Guidance<const D: usize> {
     let_in: Vec<bool>,
     /// Once an AUV has been let in: per AUV, whether it has been within its goal's safe area since.
     been_in: Option<Vec<bool>>,
+    /// Per AUV, whether it has stepped aside to make room and not been back in its goal's safe area
+    /// since (see [`make_room`]).
+    aside: Vec<bool>,
     range: f64,
     /// Steps between plans; 0: never again (no obstacle moves).
     replan_steps: u64,
@@ -230,6 +243,7 @@ impl<const D: usize> Guidance<D> {
             settling: vec![false; homes.len()],
             let_in: vec![false; homes.len()],
             been_in: None,
+            aside: vec![false; homes.len()],
             homes: homes.to_vec(),
             member,
             goal_region,
@@ -283,6 +297,7 @@ impl<const D: usize> Guidance<D> {
         self.homes = homes.to_vec();
         self.goals = homes.to_vec();
         self.own = homes.to_vec();
+        self.settling.fill(false);
         let starts = self.starts.clone();
         self.settle_starts(&starts, obstacles, law);
     }
@@ -323,11 +338,17 @@ impl<const D: usize> Guidance<D> {
         &self.goals
     }
 
-    /// Per AUV, whether it has a goal of its own and has come to its region (or its safe area): there
-    /// the goals say where each AUV stays, and the formation, which would hold the swarm in whatever
-    /// order it came, gives way to them.
+    /// Per AUV, whether it has a goal of its own and has come to its region (or its safe area) since the
+    /// first plan: there the goals say where each AUV stays, and the formation, which would hold the
+    /// swarm in whatever order it came, gives way to them.
     pub fn settling(&self) -> &[bool] {
         &self.settling
+    }
+
+    /// Per AUV, whether it has arrived at its own goal and stepped aside to make room, and not been back
+    /// in its goal's safe area since.
+    pub fn making_room(&self) -> &[bool] {
+        &self.aside
     }
 
     /// Lets `auvs` in where they are held outside their goal's safe area by the AUVs that have arrived
@@ -458,21 +479,27 @@ impl<const D: usize> Guidance<D> {
             let let_in = &self.let_in;
             parallel::for_each_mut(&mut self.settling, 256, |i, settling| {
                 let region = &regions[member[i] as usize];
-                *settling = let_in[i]
+                // Once settled, for good: an AUV pushed off its goal (making room, or by one passing)
+                // would otherwise take the formation term again and be dragged off by the passer.
+                *settling = *settling
+                    || let_in[i]
                     || (q[i] - homes[i]).norm_squared() <= near_home
                     || (q[i] - region.centre).norm() <= region.spread;
             });
         }
         let (own, seen) = (&self.own, &self.seen);
-        parallel::for_each_mut(&mut self.goals, 256, |i, goal| {
+        parallel::for_each_pair_mut(&mut self.goals, &mut self.aside, 256, |i, goal, aside| {
             *goal = own[i];
             let Some(neighbours) = neighbours else {
                 return;
             };
             if !shared {
                 if let Some(p) = p {
-                    if let Some(aside) = make_room(i, q, p, homes, near_home, neighbours) {
-                        *goal = aside;
+                    let room = make_room(i, q, p, homes, near_home, *aside, neighbours);
+                    *aside =
+                        room.is_some() || (*aside && (q[i] - homes[i]).norm_squared() > near_home);
+                    if let Some(room) = room {
+                        *goal = room;
                         return;
                     }
                 }
@@ -501,18 +528,20 @@ impl<const D: usize> Guidance<D> {
     }
 }
 
-/// Where AUV i, arrived at its own goal, steps to make room (m): one lattice spacing (the neighbour's
-/// distance, at least 5 m) across the way of the nearest neighbour that has not arrived, is slower than
-/// [`YIELD_SPEED`] and heads at it (within 45°); None if no neighbour waits for it.
+/// Where AUV i, arrived at its own goal (or `aside`, making room since), steps to make room (m): one
+/// lattice spacing (the neighbour's distance, at least [`IN_THE_WAY`]) across the way of the nearest
+/// neighbour that has not arrived, is slower than [`YIELD_SPEED`] and whose way it is in (ahead of it,
+/// nearer than [`IN_THE_WAY`] to its straight line to its goal); None if it is in no waiting one's way.
 fn make_room<const D: usize>(
     i: usize,
     q: &[Vector<D>],
     p: &[Vector<D>],
     homes: &[Vector<D>],
     near_home: f64,
+    aside: bool,
     neighbours: &Neighbours,
 ) -> Option<Vector<D>> {
-    if (q[i] - homes[i]).norm_squared() > near_home {
+    if !aside && (q[i] - homes[i]).norm_squared() > near_home {
         return None;
     }
     let waiting = neighbours
@@ -522,10 +551,12 @@ fn make_room<const D: usize>(
         .filter(|&j| {
             let to_goal = homes[j] - q[j];
             let to_me = q[i] - q[j];
-            to_goal.norm_squared() > near_home
-                && p[j].norm() < YIELD_SPEED
-                && to_goal.dot(to_me)
-                    > std::f64::consts::FRAC_1_SQRT_2 * to_goal.norm() * to_me.norm()
+            let length = to_goal.norm();
+            if length * length <= near_home || p[j].norm() >= YIELD_SPEED {
+                return false;
+            }
+            let ahead = to_goal.dot(to_me) / length;
+            ahead > 0.0 && to_me.norm_squared() - ahead * ahead < IN_THE_WAY * IN_THE_WAY
         })
         .min_by(|&a, &b| (q[a] - q[i]).norm().total_cmp(&(q[b] - q[i]).norm()))?;
     let way = homes[waiting] - q[waiting];
@@ -546,7 +577,7 @@ fn make_room<const D: usize>(
             y
         }
     };
-    Some(homes[i] + side * (q[i] - q[waiting]).norm().max(5.0))
+    Some(homes[i] + side * (q[i] - q[waiting]).norm().max(IN_THE_WAY))
 }
 
 /// The start nearest the swarm's centre (the first such on a tie) and its index, None for no AUV.
@@ -567,4 +598,64 @@ fn within<'a, const D: usize>(
     q.iter()
         .zip(homes)
         .map(move |(&qi, &h)| (qi - h).norm_squared() <= radius * radius)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// AUV 0 has arrived at its goal; AUV 1 waits (at rest) 1.8 m from it with its goal 100 m on, AUV 0
+    /// `angle` off its way.
+    fn pressed(angle: f64) -> (Vec<Vector<2>>, Vec<Vector<2>>, Vec<Vector<2>>) {
+        let q1 = Vector([0.0, 0.0]);
+        let q0 = Vector([1.8 * angle.sin(), 1.8 * angle.cos()]);
+        (
+            vec![q0, q1],
+            vec![Vector::ZERO; 2],
+            vec![q0, Vector([0.0, 100.0])],
+        )
+    }
+
+    /// Pressed against it just outside 45° of its way (where the cone of directions, as before, held
+    /// both: seeds 7000 and 9503 of the users' worlds), the one that arrived steps aside, across the
+    /// other's way, to at least [`IN_THE_WAY`] off its line; one 6 m off the line is in no one's way.
+    #[test]
+    fn an_arrived_auv_steps_aside_for_a_waiting_one_whose_way_it_is_in() {
+        for angle in [0.0f64, 30.0, 46.0, 60.0] {
+            let (q, p, homes) = pressed(angle.to_radians());
+            let lists = Neighbours::brute_force(&q, 8.4);
+            let aside = make_room(0, &q, &p, &homes, 9.0, false, &lists)
+                .unwrap_or_else(|| panic!("no room made at {angle}°"));
+            assert!(
+                aside.0[0].abs() >= IN_THE_WAY,
+                "at {angle}°: steps to {aside:?}"
+            );
+            // The one waiting makes no room: it has not arrived.
+            assert_eq!(make_room(1, &q, &p, &homes, 9.0, false, &lists), None);
+        }
+        let (mut q, p, mut homes) = pressed(0.0);
+        (q[0], homes[0]) = (Vector([6.0, 3.0]), Vector([6.0, 3.0]));
+        let lists = Neighbours::brute_force(&q, 8.4);
+        assert_eq!(make_room(0, &q, &p, &homes, 9.0, false, &lists), None);
+        // Behind it, or beside a neighbour that moves on, it stays.
+        let (mut q, mut p, mut homes) = pressed(0.0);
+        (q[0], homes[0]) = (Vector([0.0, -1.8]), Vector([0.0, -1.8]));
+        let lists = Neighbours::brute_force(&q, 8.4);
+        assert_eq!(make_room(0, &q, &p, &homes, 9.0, false, &lists), None);
+        let (q, _, homes) = pressed(0.0);
+        p[1] = Vector([0.0, 1.0]);
+        let lists = Neighbours::brute_force(&q, 8.4);
+        assert_eq!(make_room(0, &q, &p, &homes, 9.0, false, &lists), None);
+    }
+
+    /// Stepped aside out of its goal's safe area, it goes on making room (instead of swinging back
+    /// into the way as soon as it is out of it): only an AUV that has arrived, or is making room, does.
+    #[test]
+    fn an_auv_making_room_goes_on_until_it_is_in_no_ones_way() {
+        let (mut q, p, homes) = pressed(0.0);
+        q[0] = homes[0] + Vector([4.0, 0.0]);
+        let lists = Neighbours::brute_force(&q, 8.4);
+        assert_eq!(make_room(0, &q, &p, &homes, 9.0, false, &lists), None);
+        assert!(make_room(0, &q, &p, &homes, 9.0, true, &lists).is_some());
+    }
 }

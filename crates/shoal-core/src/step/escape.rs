@@ -100,15 +100,17 @@ fn diagnose<const D: usize>(
         .count();
     let near_goal = (s.q[lead] - home).norm() <= w.safe_radius + 2.0 * w.sensing_range();
     // With goals of their own: the AUVs within the interaction range of the lead that have arrived at
-    // theirs. Settled there without the formation term, they hold still, and the lead's formation term
-    // binds it to them, in a hole of their lattice, as firmly as the lattice holds a formation.
+    // theirs (or stepped aside from them to make room). Settled there without the formation term, they
+    // hold still, and the lead's formation term binds it to them, in a hole of their lattice, as firmly
+    // as the lattice holds a formation.
     let own_goals = s.goals.iter().any(|&g| g != home);
+    let aside = s.guidance.as_ref().map(|g| g.making_room());
     let settled_round = (0..s.q.len())
         .filter(|&j| {
             own_goals
                 && j != lead
                 && (s.q[j] - s.q[lead]).norm() <= w.sensing_range()
-                && (s.q[j] - s.goals[j]).norm() <= w.safe_radius
+                && ((s.q[j] - s.goals[j]).norm() <= w.safe_radius || aside.is_some_and(|a| a[j]))
         })
         .count();
     let cause = match &passage {
