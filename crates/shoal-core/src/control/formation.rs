@@ -126,7 +126,13 @@ impl CompiledFormation {
         let mut gradient = Vector::ZERO;
         let mut consensus = Vector::ZERO;
         for (qj, pj) in neighbours {
-            let part = self.pair(qj - qi);
+            let z = qj - qi;
+            // A neighbour beyond r adds zeros, which change no sum (one that starts at +0 is never −0):
+            // left out before its velocity is read (a list longer than r, a safety filter's, costs less).
+            if z.norm_squared() >= self.r_squared {
+                continue;
+            }
+            let part = self.pair(z);
             gradient += part.gradient;
             consensus += (pj - pi) * part.a;
         }
