@@ -105,6 +105,12 @@ impl CompiledFormation {
         if n2 >= self.r_squared {
             return PairPart::default();
         }
+        self.pair_within(z, n2)
+    }
+
+    /// [`Self::pair`] of a separation `z` within r, `n2` its squared norm (m²).
+    #[inline(always)]
+    fn pair_within<const D: usize>(&self, z: Vector<D>, n2: f64) -> PairPart<D> {
         let root = self.sigma.root(n2);
         let (a, phi_alpha) = self.action.at(self.sigma.value(root));
         PairPart {
@@ -127,12 +133,13 @@ impl CompiledFormation {
         let mut consensus = Vector::ZERO;
         for (qj, pj) in neighbours {
             let z = qj - qi;
+            let n2 = z.norm_squared();
             // A neighbour beyond r adds zeros, which change no sum (one that starts at +0 is never −0):
             // left out before its velocity is read (a list longer than r, a safety filter's, costs less).
-            if z.norm_squared() >= self.r_squared {
+            if n2 >= self.r_squared {
                 continue;
             }
-            let part = self.pair(z);
+            let part = self.pair_within(z, n2);
             gradient += part.gradient;
             consensus += (pj - pi) * part.a;
         }

@@ -384,35 +384,16 @@ impl Filter {
         mine: &Moving<D>,
         v2: f64,
     ) -> Option<f64> {
-        let speed = self.speed_bound(mine, v2);
-        (d2 <= self.stop_bound(a, mine, v2, speed)).then_some(speed)
-    }
-
-    /// j's speed (m/s) from above, from `v2` = ‖p_j‖²: √v ≤ (v/c + c)/2 for any c > 0, here i's speed.
-    #[inline(always)]
-    fn speed_bound<const D: usize>(&self, mine: &Moving<D>, v2: f64) -> f64 {
-        if mine.speed > 0.0 {
+        // j's speed from above: √v ≤ (v/c + c)/2 for any c > 0, here i's speed.
+        let speed = if mine.speed > 0.0 {
             0.5 * (v2 * mine.inverse + mine.speed)
         } else {
             v2.sqrt()
-        }
-    }
-
-    /// The square (m²) of the distance within which [`Self::surely_stop_apart`] keeps a pair, for j's
-    /// `v2` and its `speed` bound. Rounding is monotone, so it is no smaller for a larger `a`, `v2` or
-    /// `speed`.
-    #[inline(always)]
-    fn stop_bound<const D: usize>(&self, a: f64, mine: &Moving<D>, v2: f64, speed: f64) -> f64 {
+        };
         let stops = ((mine.v2 + v2) * (0.5 * self.inverse_braking)
             + (mine.speed + speed) * self.vehicle.lag)
             * (1.0 + SURE);
-        ((a + stops) * (1.0 + SURE)).powi(2)
-    }
-
-    /// [`Self::stop_bound`] for a neighbour at rest, `a` (m) its least (without uncertainty): the
-    /// least it is for any neighbour.
-    fn stop_bound_at_rest<const D: usize>(&self, a: f64, mine: &Moving<D>) -> f64 {
-        self.stop_bound(a, mine, 0.0, 0.0)
+        (d2 <= ((a + stops) * (1.0 + SURE)).powi(2)).then_some(speed)
     }
 
     /// As [`Self::surely_stop_apart`] for the second bound (the relative speed times the longer
@@ -644,11 +625,6 @@ impl Filter {
         let paths = (Moving::new(ground), both.then(|| Moving::new(turning)));
         // What bounds both paths' first test at once.
         let envelope = paths.1.map_or(paths.0, |t| paths.0.faster(t));
-        // Within this distance (m²) the first bound keeps every neighbour, one at rest and certain of
-        // its state included (the bound only grows with j's speed and uncertainty): a slow fleet's
-        // torpedoes, whose stopping paths reach beyond what they see, skip it (same pairs kept).
-        let kept_by_stopping =
-            self.stop_bound_at_rest(self.separation + own + acts_within, &envelope);
         for j in neighbours {
             let apart = q - j.q;
             let required = self.separation + own + j.uncertainty;
@@ -658,12 +634,7 @@ impl Filter {
                 continue;
             }
             let (v2, a) = (j.p.norm_squared(), required + acts_within);
-            let sure = d2 <= kept_by_stopping && j.uncertainty >= 0.0;
-            let Some(speed) = (if sure {
-                Some(self.speed_bound(&envelope, v2))
-            } else {
-                self.surely_stop_apart(d2, a, &envelope, v2)
-            }) else {
+            let Some(speed) = self.surely_stop_apart(d2, a, &envelope, v2) else {
                 continue;
             };
             let near = |mine: &Moving<D>| !self.surely_drift_apart(d2, a, mine, j.p, speed);

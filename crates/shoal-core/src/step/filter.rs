@@ -165,16 +165,8 @@ pub(super) fn one<const D: usize>(
         .near(me.q)
         .iter()
         .map(|&k| &obstacles[k as usize]);
-    match seen.seen(i) {
-        Ok(ids) => {
-            let neighbours = ids.iter().map(|&j| water.over_ground(seen.listed(j)));
-            filter.filter(&me, wanted, neighbours, near, constraints)
-        }
-        Err(heard) => {
-            let neighbours = heard.iter().map(|&j| water.over_ground(j));
-            filter.filter(&me, wanted, neighbours, near, constraints)
-        }
-    }
+    let neighbours = seen.seen(i).map(|j| water.over_ground(j));
+    filter.filter(&me, wanted, neighbours, near, constraints)
 }
 
 /// One vehicle alone (decentralised form): its command (m/s²) at `q`, `p` (m, m/s through the water)

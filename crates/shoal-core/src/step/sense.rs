@@ -191,25 +191,17 @@ impl<'a, const D: usize> Percepts<'a, D> {
         self.uncertainty.map_or(0.0, |b| b[i])
     }
 
-    /// AUV i's neighbours as the safety filter sees them: the ids of its list, each read with
-    /// [`Self::listed`], or what it heard. Apart, so that the filter runs over either without an
-    /// iterator chained over both.
-    #[inline]
-    pub fn seen(&self, i: usize) -> Result<&'a [u32], &'a [Seen<D>]> {
-        match &self.neighbours {
-            Known::Lists { lists, .. } => Ok(lists.of(i)),
-            Known::Heard(heard) => Err(&heard.seen[heard.range(i)]),
-        }
-    }
-
-    /// Neighbour j of a list as the safety filter sees it.
-    #[inline(always)]
-    pub fn listed(&self, j: u32) -> Seen<D> {
-        let j = j as usize;
-        Seen {
-            q: self.q[j],
-            p: self.p[j],
-            uncertainty: self.uncertainty(j),
-        }
+    /// AUV i's neighbours as the safety filter sees them.
+    pub fn seen(&self, i: usize) -> impl Iterator<Item = Seen<D>> + '_ {
+        let (listed, heard): (&[u32], &[Seen<D>]) = match &self.neighbours {
+            Known::Lists { lists, .. } => (lists.of(i), &[]),
+            Known::Heard(heard) => (&[], &heard.seen[heard.range(i)]),
+        };
+        let listed = listed.iter().map(move |&j| Seen {
+            q: self.q[j as usize],
+            p: self.p[j as usize],
+            uncertainty: self.uncertainty(j as usize),
+        });
+        listed.chain(heard.iter().copied())
     }
 }
