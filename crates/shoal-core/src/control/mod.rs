@@ -634,6 +634,13 @@ mod tests {
             for (got, want) in scratch.formation().iter().zip(&own[0]) {
                 assert_eq!(got.0.map(f64::to_bits), want.0.map(f64::to_bits));
             }
+            // Lists three times as long (a safety filter's range): the neighbours beyond r change no bit.
+            let (mut search, mut long, mut wide) = Default::default();
+            assert!(law.search_neighbours(&mut search, &q, &p, 24.3, &mut long, &mut wide));
+            assert!(long.pair_count() > 5 * lists.pair_count() / 2);
+            for (got, want) in wide.formation().iter().zip(scratch.formation()) {
+                assert_eq!(got.0.map(f64::to_bits), want.0.map(f64::to_bits));
+            }
         }
     }
 
