@@ -181,6 +181,15 @@ impl<const D: usize> Moving<D> {
     }
 }
 
+/// An AUV's velocity as [`Filter::surely_stop_apart`] reads it: with the stopping distances of the pair
+/// as `base + slope·‖p_j‖²` (m, with m²/s² for ‖p_j‖²).
+#[derive(Clone, Copy, Debug)]
+struct Envelope<const D: usize> {
+    moving: Moving<D>,
+    base: f64,
+    slope: f64,
+}
+
 /// The relative margin by which a test without roots ([`Filter::surely_stop_apart`]) stays on the safe
 /// side of the test it stands for: far beyond the rounding of either (a few times 1.1e-16).
 const SURE: f64 = 1e-12;
@@ -381,19 +390,38 @@ impl Filter {
         &self,
         d2: f64,
         a: f64,
-        mine: &Moving<D>,
+        mine: &Envelope<D>,
         v2: f64,
     ) -> Option<f64> {
+        let stops = (mine.base + mine.slope * v2) * (1.0 + SURE);
+        if d2 > ((a + stops) * (1.0 + SURE)).powi(2) {
+            return None;
+        }
+        let mine = &mine.moving;
         // j's speed from above: √v ≤ (v/c + c)/2 for any c > 0, here i's speed.
-        let speed = if mine.speed > 0.0 {
+        Some(if mine.speed > 0.0 {
             0.5 * (v2 * mine.inverse + mine.speed)
         } else {
             v2.sqrt()
+        })
+    }
+
+    /// The first bound's stopping distances of i moving at `mine` and any j as a line in j's ‖p_j‖²
+    /// (the same sum, taken apart once for all of i's neighbours): ‖p_i‖²/2α + ‖p_i‖·lag and ‖p_j‖²/2α
+    /// + ‖p_j‖·lag, with ‖p_j‖ ≤ (‖p_j‖²/c + c)/2 for c i's speed (at rest, the speed it can stop from
+    /// within what it sees).
+    fn envelope<const D: usize>(&self, mine: Moving<D>) -> Envelope<D> {
+        let (half, lag) = (0.5 * self.inverse_braking, self.vehicle.lag);
+        let c = if mine.speed > 0.0 {
+            mine.speed
+        } else {
+            self.v_sight
         };
-        let stops = ((mine.v2 + v2) * (0.5 * self.inverse_braking)
-            + (mine.speed + speed) * self.vehicle.lag)
-            * (1.0 + SURE);
-        (d2 <= ((a + stops) * (1.0 + SURE)).powi(2)).then_some(speed)
+        Envelope {
+            moving: mine,
+            base: mine.v2 * half + (mine.speed + 0.5 * c) * lag,
+            slope: half + 0.5 * lag / c,
+        }
     }
 
     /// As [`Self::surely_stop_apart`] for the second bound (the relative speed times the longer
@@ -624,7 +652,7 @@ impl Filter {
         let acts_within = idle_beyond.min(self.activation);
         let paths = (Moving::new(ground), both.then(|| Moving::new(turning)));
         // What bounds both paths' first test at once.
-        let envelope = paths.1.map_or(paths.0, |t| paths.0.faster(t));
+        let envelope = self.envelope(paths.1.map_or(paths.0, |t| paths.0.faster(t)));
         for j in neighbours {
             let apart = q - j.q;
             let required = self.separation + own + j.uncertainty;
@@ -867,9 +895,12 @@ mod tests {
                 f.neighbour(apart, d2, required, m, &theirs, acts_within, Vector::ZERO)
                     .is_some()
             };
-            let left_out = |envelope: &Moving<2>, m: &Moving<2>| match f
-                .surely_stop_apart(d2, a, envelope, v2)
-            {
+            let left_out = |envelope: &Moving<2>, m: &Moving<2>| match f.surely_stop_apart(
+                d2,
+                a,
+                &f.envelope(*envelope),
+                v2,
+            ) {
                 None => true,
                 Some(speed) => f.surely_drift_apart(d2, a, m, p, speed),
             };
