@@ -394,7 +394,8 @@ impl Filter {
         v2: f64,
     ) -> Option<f64> {
         let stops = (mine.base + mine.slope * v2) * (1.0 + SURE);
-        if d2 > ((a + stops) * (1.0 + SURE)).powi(2) {
+        // Written so that a NaN distance or bound leaves the pair out.
+        if !(d2 <= ((a + stops) * (1.0 + SURE)).powi(2)) {
             return None;
         }
         let mine = &mine.moving;
