@@ -394,8 +394,9 @@ impl Filter {
         v2: f64,
     ) -> Option<f64> {
         let stops = (mine.base + mine.slope * v2) * (1.0 + SURE);
-        // Written so that a NaN distance or bound leaves the pair out.
-        if !(d2 <= ((a + stops) * (1.0 + SURE)).powi(2)) {
+        // Kept only within the bound: a NaN distance or bound leaves the pair out.
+        let within = d2 <= ((a + stops) * (1.0 + SURE)).powi(2);
+        if !within {
             return None;
         }
         let mine = &mine.moving;
@@ -408,9 +409,9 @@ impl Filter {
     }
 
     /// The first bound's stopping distances of i moving at `mine` and any j as a line in j's ‖p_j‖²
-    /// (the same sum, taken apart once for all of i's neighbours): ‖p_i‖²/2α + ‖p_i‖·lag and ‖p_j‖²/2α
-    /// + ‖p_j‖·lag, with ‖p_j‖ ≤ (‖p_j‖²/c + c)/2 for c i's speed (at rest, the speed it can stop from
-    /// within what it sees).
+    /// (the same sum, taken apart once for all of i's neighbours): the sum of ‖p_i‖²/2α, ‖p_i‖·lag,
+    /// ‖p_j‖²/2α and ‖p_j‖·lag, with ‖p_j‖ ≤ (‖p_j‖²/c + c)/2 for c i's speed (at rest, the speed it
+    /// can stop from within what it sees).
     fn envelope<const D: usize>(&self, mine: Moving<D>) -> Envelope<D> {
         let (half, lag) = (0.5 * self.inverse_braking, self.vehicle.lag);
         let c = if mine.speed > 0.0 {
