@@ -192,7 +192,10 @@ impl<const D: usize> Simulation<D> {
             escape: s.escape.as_ref().map(|e| e.report()),
             guidance: s.guidance.as_ref().map(PlanReport::of_guidance),
             acoustic: s.links.as_ref().map(|a| a.report()),
-            stall: s.stalls.report(),
+            stall: {
+                let arrived = step::escape::arrived(&self.world, s);
+                s.stalls.report(s.step, |i| arrived[i])
+            },
             formation: s.formation.as_ref().map(|f| f.report()),
         }
     }

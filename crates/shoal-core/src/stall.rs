@@ -6,8 +6,9 @@
 //! passage closed (see [`crate::planning::Guidance::replace_plan`]). A stall that lasts is examined again
 //! after every further window without progress (what held it may have gone, or the AUV been carried
 //! elsewhere); found held by another cause, or recovered from otherwise, its AUVs leave their event for a
-//! new one (from the same `since_s`), and the old one ends. What could not be recovered is in the run's
-//! report.
+//! new one (from the same `since_s`), and the old one ends. Only a stall's first diagnosis closes a
+//! passage ([`Stalls::examined_before`]). What could not be recovered is in the run's report; an AUV
+//! that is in at the end of the run is not stalled there, even if it came in after the last check.
 //!
 //! Progress is measured along the AUV's way: the fall of the field's T between two checks under the
 //! plan in force (with guidance), else of the straight distance to its goal. The checks run once a
@@ -130,6 +131,11 @@ impl<const D: usize> Stalls<D> {
 
     pub fn spec(&self) -> &StallSpec {
         &self.spec
+    }
+
+    /// Whether AUV i's stall has been diagnosed already (it is being examined again).
+    pub fn examined_before(&self, i: usize) -> bool {
+        self.event[i].is_some()
     }
 
     /// Whether step `step` is one at which the AUVs are checked.
@@ -267,16 +273,26 @@ impl<const D: usize> Stalls<D> {
         out
     }
 
-    /// What it reports.
-    pub fn report(&self) -> Report {
+    /// What it reports at step `step`, `arrived[i]` being whether AUV i is within its safe area then:
+    /// an AUV that has arrived since the last check is no longer stalled, and its event ends at `step`
+    /// once none of its AUVs is left in it, as the next check would have found.
+    pub fn report(&self, step: u64, arrived: impl Fn(usize) -> bool) -> Report {
+        let mut now = self.clone();
+        for i in 0..now.event.len() {
+            if arrived(i) {
+                if let Some(e) = now.event[i].take() {
+                    now.end(e as usize, step);
+                }
+            }
+        }
         Report {
-            stalled: self.event.iter().map(Option::is_some).collect(),
-            stalled_since_s: self
+            stalled: now.event.iter().map(Option::is_some).collect(),
+            stalled_since_s: now
                 .event
                 .iter()
-                .map(|e| e.map(|e| self.events[e as usize].since_s))
+                .map(|e| e.map(|e| now.events[e as usize].since_s))
                 .collect(),
-            events: self.events.clone(),
+            events: now.events,
         }
     }
 }
@@ -307,7 +323,7 @@ mod tests {
             }
         }
         assert_eq!(first, Some(DEFAULT_WINDOW));
-        let report = stalls.report();
+        let report = stalls.report(200, |_| false);
         assert_eq!(report.stalled, vec![true, false]);
         assert_eq!(report.stalled_since_s, vec![Some(0.0), None]);
         assert_eq!(report.events.len(), 1);
@@ -338,7 +354,7 @@ mod tests {
             stalls.record(step, &q, &newly, cause.into(), "none".into(), false);
         }
         assert_eq!(examined, vec![30, 60, 90]);
-        let report = stalls.report();
+        let report = stalls.report(100, |_| false);
         assert_eq!(report.events.len(), 2);
         assert_eq!(report.events[0].ended_s, Some(60.0));
         assert_eq!(report.events[1].cause, "held among 3 AUVs");
@@ -347,6 +363,33 @@ mod tests {
             (0.0, None)
         );
         assert_eq!(report.stalled, vec![true]);
+    }
+
+    /// A run can end between two checks, once every AUV is in: one that was stalled and came in after
+    /// the last check is not stalled at the end, and its event ends then, as the next check would have
+    /// found; one still out stays stalled.
+    #[test]
+    fn an_auv_in_at_the_end_of_the_run_ends_its_stall_though_no_check_saw_it_arrive() {
+        let dt = 1.0;
+        let home = [Vector([100.0, 0.0]), Vector([0.0, 100.0])];
+        let q = vec![Vector([0.0, 0.0]), Vector([0.0, 0.0])];
+        let mut stalls = Stalls::new(&StallSpec::default(), &q, dt);
+        for step in 1..=30u64 {
+            let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
+            if !newly.is_empty() {
+                stalls.record(step, &q, &newly[..1], "held".into(), "none".into(), false);
+                stalls.record(step, &q, &newly[1..], "pressed".into(), "none".into(), false);
+            }
+        }
+        assert_eq!(stalls.report(30, |_| false).events[0].ended_s, None);
+        // Step 30.5 (between checks): AUV 0 is in.
+        let report = stalls.report(31, |i| i == 0);
+        assert_eq!(report.stalled, vec![false, true]);
+        assert_eq!(report.stalled_since_s, vec![None, Some(0.0)]);
+        let ended: Vec<_> = report.events.iter().map(|e| e.ended_s).collect();
+        assert_eq!(ended, vec![Some(31.0), None]);
+        // Only the report says so: the watch goes on as it was.
+        assert!(stalls.examined_before(0));
     }
 
     #[test]

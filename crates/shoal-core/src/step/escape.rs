@@ -42,19 +42,27 @@ pub(super) fn run<const D: usize>(
     watch(w, s);
 }
 
+/// Whether each AUV is within the safe area of its goal (in a formation its way is to its slot, which
+/// moves).
+pub(crate) fn arrived<const D: usize>(w: &World<D>, s: &State<D>) -> Vec<bool> {
+    let goals = s.formation.as_ref().map_or(&s.goals[..], |f| f.slots());
+    let safe2 = w.safe_radius * w.safe_radius;
+    (0..s.q.len())
+        .map(|i| (s.q[i] - goals[i]).norm_squared() <= safe2)
+        .collect()
+}
+
 /// At a check: the AUVs newly stalled, in stalls of neighbours, each recorded with its cause and what
 /// was done.
 fn watch<const D: usize>(w: &World<D>, s: &mut State<D>) {
     if !s.stalls.checks(s.step) {
         return;
     }
-    let safe2 = w.safe_radius * w.safe_radius;
-    // In a formation an AUV's way is to its slot, which moves.
+    let arrived = arrived(w, s);
     let goals = s.formation.as_ref().map_or(&s.goals[..], |f| f.slots());
     let (q, guidance) = (&s.q, &s.guidance);
-    let arrived = |i: usize| (q[i] - goals[i]).norm_squared() <= safe2;
     let to_go = |i: usize, qi: Vector<D>| guidance.as_ref().and_then(|g| g.remaining(i, qi));
-    let newly = s.stalls.check(s.step, q, goals, arrived, to_go);
+    let newly = s.stalls.check(s.step, q, goals, |i| arrived[i], to_go);
     if newly.is_empty() {
         return;
     }
@@ -158,6 +166,15 @@ fn diagnose<const D: usize>(
             )
         }
         (Some(_), None) => ("none: no passage to close".into(), false),
+        // A closure plans the whole group's way again, the AUVs moving through the passage too. On a
+        // stall's first diagnosis the passage is the likely cause; a stall that has lasted another
+        // window since is one the passage was left open for (others were passing it) or one a closure
+        // did not end, and closing (more) then can shut the way its AUVs were getting through.
+        (Some(_), Some(_)) if auvs.iter().any(|&i| s.stalls.examined_before(i)) => (
+            "none: examined again, no passage closed (only a stall's first diagnosis closes one)"
+                .into(),
+            false,
+        ),
         (Some(g), Some(p)) => close(g, &s.obstacles, (&s.q, &s.p), auvs, lead, p),
     };
     (cause, recovery, recovered)

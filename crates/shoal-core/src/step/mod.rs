@@ -16,7 +16,7 @@
 
 mod actuate;
 mod control;
-mod escape;
+pub(crate) mod escape;
 mod filter;
 mod guard;
 mod guide;
