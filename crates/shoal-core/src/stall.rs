@@ -378,7 +378,14 @@ mod tests {
             let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
             if !newly.is_empty() {
                 stalls.record(step, &q, &newly[..1], "held".into(), "none".into(), false);
-                stalls.record(step, &q, &newly[1..], "pressed".into(), "none".into(), false);
+                stalls.record(
+                    step,
+                    &q,
+                    &newly[1..],
+                    "pressed".into(),
+                    "none".into(),
+                    false,
+                );
             }
         }
         assert_eq!(stalls.report(30, |_| false).events[0].ended_s, None);
