@@ -239,3 +239,32 @@ def test_remus_vehicles_joining_the_ring_wait_for_their_slots_instead_of_cutting
     m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
     assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
     assert m["min_separation_m"] > m["required_separation_m"]
+
+
+def test_a_remus_joining_the_ring_from_far_outside_merges_along_the_flow():
+    """Nine REMUSes fly their slots of the loiter ring (10.46 m) and the tenth, 19 m outside it and abreast
+    of its slot, joins it: it spirals in along the ring's flow (26.6° off it, inward half its speed along
+    the ring), timed to meet its slot at the ring, never turning more than 35° off the flow. Closing on
+    its slot straight from there (as before), it turned 63° inward across the ring's flow (and in
+    real_water.py's field N = 10 seed 301 150° off it, into a collision at the ring)."""
+    n, ring = 10, 2 * 1.569 / 0.3
+    data = shoal.Scenario.load("paper-remus").to_dict()
+    angle = 2 * np.pi * np.arange(n) / n
+    radius = np.full(n, ring)
+    radius[0] = ring + 19.0
+    data.update(name="merge-onto-the-ring", obstacles=[], provenance={})
+    data["target"] = {"position": [0.0, 0.0], "safe_radius": 40.0}
+    data["agents"] = {"positions": (radius[:, None] * np.c_[np.cos(angle), np.sin(angle)]).tolist(),
+                      "velocities": (0.5 * np.c_[-np.sin(angle), np.cos(angle)]).tolist()}
+    data["integrator"] |= {"duration": 200.0, "record_every": 25}
+    run = shoal.simulate(shoal.Scenario.from_dict(data))
+    m = run.metrics
+    assert m["success"] and m["collisions"] == 0, m["collision_events"][:3]
+    q, v = run.positions[:, 0], run.velocities[:, 0]
+    r = np.linalg.norm(q, axis=1)
+    outside = r > ring + m["required_separation_m"] + 0.5
+    flow = np.c_[-q[:, 1], q[:, 0]] / r[:, None]
+    off = np.degrees(np.arccos(np.clip(np.sum(flow * v, axis=1) / np.linalg.norm(v, axis=1), -1, 1)))
+    assert outside[:20].all()
+    assert off[outside].max() < 35.0, off[outside].max()
+    assert abs(r[-1] - ring) < 1.5, r  # on the ring

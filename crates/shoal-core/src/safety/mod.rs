@@ -248,7 +248,7 @@ impl Ring {
         slot.0[1] += self.radius * sin;
         (v.0[0], v.0[1]) = (-self.speed * sin, self.speed * cos);
         let mut aim = self
-            .wait(centre, q, angle)
+            .join(centre, q, angle, most)
             .unwrap_or_else(|| v + (slot - q) * rate);
         if D == 3 {
             aim.0[2] = aim.0[2].clamp(-self.speed, self.speed);
@@ -263,29 +263,53 @@ impl Ring {
 }
 
 impl Ring {
-    /// A vehicle outside the ring whose slot (at `angle`, rad) is more than half a slot's spacing from
-    /// it in angle would cut across the ring to reach it, nose to nose with the vehicles on it: it
-    /// circles the centre counter-clockwise instead, as they do, at the ring's speed and at its own
-    /// distance (at most `outer`), until its slot comes abreast, and then closes on it alongside the
-    /// others. None: it closes on its slot (see [`Ring::aim`]).
-    fn wait<const D: usize>(
+    /// A vehicle outside the ring joins it along the flow, as traffic merges, never straight inward:
+    /// on a spiral counter-clockwise about the centre whose inward speed is half its speed along the
+    /// ring (26.6° off the ring's flow), timed to reach the ring as its slot (at `angle`, rad) comes
+    /// abreast. On that spiral from distance r it turns through 2·ln(r / radius) about the centre, and
+    /// the slot, at ω, through what it lacks of that (mod 2π), in the time the spiral takes: the speed
+    /// along the ring that fits, at least the ring's speed and at most `most` (m/s) in all. Where
+    /// that is slower than the ring's speed (its slot far behind) and it is beyond the lane (the
+    /// separation kept outside the ring), it circles the centre counter-clockwise at the ring's speed
+    /// and at its own distance (at most `outer`) while the slot catches up; behind its slot by up to
+    /// half a slot's spacing it merges as fast as it may. None (within a quarter of the lane of the
+    /// ring, or inside it): it closes on its slot.
+    fn join<const D: usize>(
         &self,
         centre: Vector<D>,
         q: Vector<D>,
         angle: f64,
+        most: f64,
     ) -> Option<Vector<D>> {
+        use std::f64::consts::{PI, TAU};
+        // Speed along the ring over speed inward, on the spiral.
+        const ALONG: f64 = 2.0;
         let (x, y) = (q.0[0] - centre.0[0], q.0[1] - centre.0[1]);
         let r = x.hypot(y);
-        let off = (angle - y.atan2(x) + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        if r <= self.radius + self.lane || off.abs() <= std::f64::consts::PI / self.count as f64 {
+        if r <= self.radius + 0.25 * self.lane {
             return None;
         }
+        let off = (angle - y.atan2(x) + PI).rem_euclid(TAU) - PI;
+        // What the slot must turn through (rad) while the vehicle spirals to the ring.
+        let lacks = (ALONG * (r / self.radius).ln() - off + PI).rem_euclid(TAU) - PI;
+        let slot_turns = if lacks < -PI / self.count as f64 {
+            lacks + TAU
+        } else {
+            lacks.max(0.0)
+        };
+        let rate = self.speed / self.radius;
+        let fastest = most / (1.0 + 1.0 / (ALONG * ALONG)).sqrt();
+        let fits = ALONG * rate * (r - self.radius) / slot_turns;
         let (cos, sin) = (x / r, y / r);
-        let inward = (r.min(self.outer) - r) * self.speed / r;
+        let (along, inward) = if fits >= self.speed || r <= self.radius + self.lane {
+            let along = fits.clamp(self.speed, fastest.max(self.speed));
+            (along, -along / ALONG)
+        } else {
+            (self.speed, (r.min(self.outer) - r) * self.speed / r)
+        };
         let mut v = Vector::ZERO;
-        v.0[0] = -self.speed * sin + inward * cos;
-        v.0[1] = self.speed * cos + inward * sin;
+        v.0[0] = -along * sin + inward * cos;
+        v.0[1] = along * cos + inward * sin;
         if D == 3 {
             v.0[2] = (centre.0[2] - q.0[2]) * self.speed / self.radius;
         }
