@@ -180,7 +180,9 @@ def test_arrived_remus_vehicles_loiter_on_their_slots_of_one_ring_and_never_coll
     assert on.sum() >= len(radius) - 2 and np.all(on | waiting), radius
     angles = np.arctan2(last[on, 1], last[on, 0])
     phase = np.angle(np.exp(1j * (angles - angles[0]) * len(radius))) / len(radius)
-    assert np.all(np.abs(phase) < 0.15), phase  # each on a slot, evenly spaced
+    # Each near its slot: joined along the flow from outside, up to a quarter of a slot's spacing off
+    # it (0.19 rad of 0.79 at 1800 s; 0.15 when joiners cut straight across the ring).
+    assert np.all(np.abs(phase) < 0.25), phase
     v = run.velocities[-1]
     assert np.all(last[:, 0] * v[:, 1] - last[:, 1] * v[:, 0] > 0)  # all counter-clockwise
     assert np.all(np.abs(np.linalg.norm(v, axis=1) - 0.5) < 0.1)  # at steerage way
@@ -268,3 +270,17 @@ def test_a_remus_joining_the_ring_from_far_outside_merges_along_the_flow():
     assert outside[:20].all()
     assert off[outside].max() < 35.0, off[outside].max()
     assert abs(r[-1] - ring) < 1.5, r  # on the ring
+
+
+def test_a_remus_at_rest_with_its_way_behind_it_goes_ahead_to_steerage_way_and_turns():
+    """A REMUS at rest (drifting at 1 cm/s) pointed away from its target 60 m behind it: a torpedo at rest
+    cannot turn, and the law asks for no speed ahead, so the filter's box leaves it at rest for ever. On
+    its way below steerage way with nothing ahead for it to run into, it is sent ahead to its steerage
+    way, turning as the law asks, and arrives."""
+    data = shoal.Scenario.load("paper-remus").to_dict()
+    data.update(name="way-behind", obstacles=[], provenance={})
+    data["target"] = {"position": [-60.0, 0.0], "safe_radius": 10.0}
+    data["agents"] = {"positions": [[0.0, 0.0]], "velocities": [[0.01, 0.0]]}
+    data["integrator"] |= {"duration": 400.0, "record_every": 500}
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["all_arrived"] and m["collisions"] == 0, m["arrival_time_s"]

@@ -633,7 +633,8 @@ impl Filter {
         constraints: &mut Vec<HalfSpace<D>>,
     ) -> (Vector<D>, Intervention) {
         constraints.clear();
-        let wanted = self.shape(me, wanted);
+        let mut wanted = self.shape(me, wanted);
+        let mut start = self.steerage(me, wanted);
         let (q, own) = (me.q, me.uncertainty);
         let ground = if me.drift == Vector::ZERO {
             me.p
@@ -688,12 +689,21 @@ impl Filter {
             _ => Vector::ZERO,
         };
         for o in obstacles {
+            if let Some((_, ahead)) = start {
+                let (_, closest) = stopping::closest_on_path(o, q, ahead);
+                if o.closest(closest).delta <= self.clearance + own {
+                    start = None;
+                }
+            }
             constraints.extend(self.obstacle(q, ground, o, own, braking, adrift));
             if both {
                 constraints.extend(self.obstacle(q, turning, o, own, braking, adrift));
             }
         }
         let hard = constraints.len();
+        if let Some((command, _)) = start {
+            wanted = command;
+        }
         // A pair barrier can bind only if ‖∂h/∂p‖·‖u − b‖ ≥ ½γh: u is no farther from the braking b than
         // twice the wanted acceleration's distance from it (b is feasible, u the closest feasible to it),
         // and ‖∂h/∂p‖ ≤ ‖v‖/α + lag + ½dt. Beyond that, or beyond the activation distance, the pair waits:
@@ -826,6 +836,43 @@ impl Filter {
         } else {
             wanted
         }
+    }
+}
+
+impl Filter {
+    /// A vehicle whose fins turn it only as it moves, on its way below its steerage way, whose shaped
+    /// command `wanted` (m/s²) asks it for no speed ahead (the way behind it, or a standstill among the
+    /// law's terms): at rest it could never turn, nor start again. It is sent ahead to its steerage
+    /// way instead, at the barrier gain's rate, turning as the law asks across its course: that
+    /// command, and the path ahead (m) that must be clear of obstacles for it (the stopping distance
+    /// from steerage way and a tightest turn's radius; see [`Filter::filter`]). None: the law's
+    /// command stands.
+    fn steerage<const D: usize>(
+        &self,
+        me: &Own<D>,
+        wanted: Vector<D>,
+    ) -> Option<(Vector<D>, Vector<D>)> {
+        let h = self.vehicle.heading.as_ref()?;
+        if h.radius <= 0.0 || me.loiter.is_some() || (self.hold && me.rest <= 0.0) {
+            return None;
+        }
+        let v = me.command + me.drift;
+        let speed = v.norm();
+        let course = if speed > 0.0 {
+            v * (1.0 / speed)
+        } else {
+            let mut c = Vector::ZERO;
+            (c.0[0], c.0[1]) = (me.heading.cos(), me.heading.sin());
+            c
+        };
+        let along = wanted.dot(course);
+        if speed >= h.loiter || along > 0.0 {
+            return None;
+        }
+        let start = wanted - course * along + course * (self.gain * (h.loiter - speed));
+        let ahead =
+            h.loiter * self.vehicle.lag + h.loiter * h.loiter / (2.0 * self.braking) + h.radius;
+        Some((start, course * ahead))
     }
 }
 
