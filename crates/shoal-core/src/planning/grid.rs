@@ -151,12 +151,17 @@ impl<const D: usize> Grid<D> {
     /// The cell `offset` cells (each −1, 0 or 1) from cell i, None beyond the region.
     #[inline]
     pub fn shifted(&self, i: usize, offset: [i8; D]) -> Option<usize> {
+        self.shifted_at(i, self.coords(i), offset)
+    }
+
+    /// As [`Grid::shifted`], for cell i at coordinates `c` (its [`Grid::coords`], known to the caller).
+    #[inline]
+    fn shifted_at(&self, i: usize, c: [usize; D], offset: [i8; D]) -> Option<usize> {
         let mut j = i;
         for k in 0..D {
-            // The cell's coordinate along k (two integer divisions) only where it moves along k.
             match offset[k] {
-                -1 if (i / self.stride[k]) % self.size[k] == 0 => return None,
-                1 if (i / self.stride[k]) % self.size[k] + 1 == self.size[k] => return None,
+                -1 if c[k] == 0 => return None,
+                1 if c[k] + 1 == self.size[k] => return None,
                 -1 => j -= self.stride[k],
                 1 => j += self.stride[k],
                 _ => {}
@@ -193,19 +198,9 @@ impl<const D: usize> Grid<D> {
         offsets: &'a [[i8; D]],
     ) -> impl Iterator<Item = usize> + 'a {
         let c = self.coords(i);
-        offsets.iter().filter_map(move |o| {
-            let mut j = i;
-            for k in 0..D {
-                match o[k] {
-                    -1 if c[k] == 0 => return None,
-                    1 if c[k] + 1 == self.size[k] => return None,
-                    -1 => j -= self.stride[k],
-                    1 => j += self.stride[k],
-                    _ => {}
-                }
-            }
-            Some(j)
-        })
+        offsets
+            .iter()
+            .filter_map(move |&o| self.shifted_at(i, c, o))
     }
 
     /// Classifies every cell from the obstacles where they are, for the required clearance c (m). Each

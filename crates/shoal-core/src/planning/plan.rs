@@ -206,20 +206,20 @@ impl<const D: usize> Plan<D> {
         }
         drop(field);
         grid.strain(&first);
-        let mut candidate = vec![false; grid.len()];
-        for &(i, _) in &candidates {
-            candidate[i] = true;
+        // Per cell, its place among the candidates (usize::MAX: none).
+        let mut candidate = vec![usize::MAX; grid.len()];
+        for (k, &(i, _)) in candidates.iter().enumerate() {
+            candidate[i] = k;
         }
         // Each reached cell's steering, as the march reaches it: a free cell's for good.
         let mut raw = vec![[f32::NAN; D]; grid.len()];
         let mut keep = |g: &Grid<D>, cost: &[f64], i: usize| {
             raw[i] = Self::steering(g, cost, i);
-            if !candidate[i] {
+            let Some(&found) = candidates.get(candidate[i]) else {
                 return true;
-            }
-            let k = candidates.partition_point(|c| c.0 < i);
+            };
             let s = Self::off_crest(g, cost, &raw, i);
-            !law.opposes(g, cost, candidates[k], s)
+            !law.opposes(g, cost, found, s)
         };
         let cost = navigation_field(grid, target, safe_radius, algorithm, Some(&mut keep));
         let steer = Self::steer(grid, &cost, Some(&raw));

@@ -213,6 +213,28 @@ pub struct Own<const D: usize> {
     pub loiter: Option<Vector<D>>,
 }
 
+impl<const D: usize> Own<D> {
+    /// Its velocity the command acts on over the ground (m/s), that velocity's speed (m/s) and its
+    /// course (a unit vector; along its heading at rest, where a torpedo is pointed).
+    fn course(&self) -> (Vector<D>, f64, Vector<D>) {
+        // In a current its speed and course are over the ground.
+        let v = if self.drift == Vector::ZERO {
+            self.command
+        } else {
+            self.command + self.drift
+        };
+        let speed = v.norm();
+        let course = if speed > 0.0 {
+            v * (1.0 / speed)
+        } else {
+            let mut h = Vector::ZERO;
+            (h.0[0], h.0[1]) = (self.heading.cos(), self.heading.sin());
+            h
+        };
+        (v, speed, course)
+    }
+}
+
 /// Where the vehicles that cannot rest (their fins turn them only as they move) loiter once arrived: one
 /// circle about their goal, all flying it counter-clockwise (seen from above) at the same speed, so
 /// that, once on it, they keep the spacing they joined it with by construction (the filter keeps it as
@@ -823,11 +845,7 @@ impl Filter {
             return wanted;
         }
         // In a current its speed, its course and its rest are over the ground.
-        let v = if me.drift == Vector::ZERO {
-            me.command
-        } else {
-            me.command + me.drift
-        };
+        let (v, speed, course) = me.course();
         let holding = self.hold && me.rest <= 0.0;
         let top = if self.hold {
             self.cruise
@@ -838,14 +856,6 @@ impl Filter {
         if top.is_infinite() && me.loiter.is_none() {
             return wanted;
         }
-        let speed = v.norm();
-        let course = if speed > 0.0 {
-            v * (1.0 / speed)
-        } else {
-            let mut h = Vector::ZERO;
-            (h.0[0], h.0[1]) = (me.heading.cos(), me.heading.sin());
-            h
-        };
         if let Some(aim) = me.loiter {
             // Loitering: it keeps its speed at the ring's along its course (never losing steerage way)
             // and turns toward the ring's flow.
@@ -886,15 +896,7 @@ impl Filter {
         if h.radius <= 0.0 || me.loiter.is_some() || (self.hold && me.rest <= 0.0) {
             return None;
         }
-        let v = me.command + me.drift;
-        let speed = v.norm();
-        let course = if speed > 0.0 {
-            v * (1.0 / speed)
-        } else {
-            let mut c = Vector::ZERO;
-            (c.0[0], c.0[1]) = (me.heading.cos(), me.heading.sin());
-            c
-        };
+        let (_, speed, course) = me.course();
         let along = wanted.dot(course);
         if speed >= h.loiter || along > 0.0 {
             return None;
