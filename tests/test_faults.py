@@ -286,3 +286,27 @@ def test_ctrl_c_during_a_run_exits_130_cleanly_and_leaves_nothing(previous, tmp_
     _, err = child.communicate(timeout=120)
     assert child.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     assert tree(out) == before and partials(out) == []
+
+
+def test_a_second_ctrl_c_while_the_program_ends_still_exits_130(tmp_path):
+    """Ctrl-C twice, the second as soon as the first is reported: the program still exits 130 with no
+    traceback (Python puts SIGINT's default back while it shuts down, so an unguarded second signal
+    would end it by the signal)."""
+    import time
+
+    out = tmp_path / "out"
+    child = start_interruptible([sys.executable, "-m", "shoal.cli", "run", "paper", "--out", str(out), "--no-figures",
+                                 "--set", "integrator.duration=100000", "--set", "integrator.record_every=1000"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not partials(tmp_path) and time.monotonic() < deadline and child.poll() is None:
+        time.sleep(0.05)
+    assert partials(tmp_path), "the run never started writing"
+    interrupt(child)
+    seen = []
+    while not any("interrupted" in line for line in seen) and (line := child.stderr.readline()):
+        seen.append(line)
+    interrupt(child)  # the child has not been waited for: its process group is there even if it has ended
+    _, rest = child.communicate(timeout=120)
+    err = "".join(seen) + rest
+    assert child.returncode == 130 and "interrupted" in err and "Traceback" not in err, (child.returncode, err)

@@ -11,6 +11,9 @@ from shoal.cli.exits import BAD_INPUT, DIVERGED, INTERNAL, INTERRUPTED, RUN_FAIL
 try:  # the command modules take a second or so to import: a Ctrl-C meanwhile ends as one during a command
     from shoal.cli.main import main, parser
 except KeyboardInterrupt:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as main's ignore_further_interrupts: exit 130, whatever follows
     print("interrupted", file=sys.stderr)
     raise SystemExit(INTERRUPTED) from None
 

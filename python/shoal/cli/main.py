@@ -49,7 +49,18 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
     return p
 
 
+def ignore_further_interrupts() -> None:
+    """Once interrupted, the program ends at once and cleanly: whatever it was writing is already
+    removed, and a second Ctrl-C while it exits (during the interpreter's shutdown, when Python has put
+    SIGINT's default back) would end it by the signal instead of exit 130, or with a traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Runs the command ``argv`` (default: the program's own arguments) and returns its exit code."""
+    as_program = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     err = console_for(sys.stderr)
 
@@ -75,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as e:
         return fail(f"could not write the output: {e}", RUN_FAILED)
     except KeyboardInterrupt:
+        if as_program:
+            ignore_further_interrupts()
         err.print("interrupted")
         return INTERRUPTED
     except Exception as e:  # noqa: BLE001 - never a traceback: a bug is said plainly, with its code
