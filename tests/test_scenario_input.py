@@ -432,3 +432,17 @@ def test_a_builtin_is_read_once_and_again_when_its_file_changes(tmp_path, monkey
     changed = Scenario.load("paper")
     assert changed is not first and changed.integrator.duration == 125.0 and first.integrator.duration == 250.0
     assert Scenario.load(str(path)) is not changed  # a file by path is read each time
+
+
+def test_a_vehicle_table_without_type_is_the_documented_default_double_integrator():
+    """docs/vehicles.md: the double integrator is the default, so ``[vehicle] v_max = 2.0`` alone is a
+    limited double integrator; a misspelt key in it is still named."""
+    data = copy.deepcopy(PAPER)
+    data["vehicle"] = {"v_max": 2.0}
+    untyped = Scenario.from_dict(data, source="f.toml")
+    data["vehicle"] = {"type": "double_integrator", "v_max": 2.0}
+    assert untyped == Scenario.from_dict(data, source="f.toml") and untyped.vehicle.v_max == 2.0
+    data["vehicle"] = {"v_maxx": 2.0}
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_dict(data, source="f.toml")
+    assert info.value.key == "vehicle.v_maxx" and "'v_max'" in str(info.value)

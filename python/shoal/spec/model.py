@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, ClassVar, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
 from shoal.errors import ScenarioError, did_you_mean
 
@@ -40,11 +40,15 @@ class SpecModel(BaseModel):
 UNIONS: dict[str, tuple[str, dict[str, type[SpecModel]]]] = {}
 
 
-def tagged_union(key: str, what: str, *classes: type[SpecModel]) -> Any:
+def tagged_union(key: str, what: str, *classes: type[SpecModel], default: str | None = None) -> Any:
     """The union of ``classes`` told apart by their ``type``, registered as the ``what`` of top-level key
-    ``key`` (for error messages)."""
+    ``key`` (for error messages); with ``default``, a table without ``type`` is of that type."""
     UNIONS[key] = (what, {cls.model_fields["type"].default: cls for cls in classes})
-    return Annotated[Union[classes], Field(discriminator="type")]
+    union = Annotated[Union[classes], Field(discriminator="type")]
+    if default is None:
+        return union
+    return Annotated[union, BeforeValidator(lambda v: {"type": default, **v} if isinstance(v, dict) and "type" not in v
+                                            else v)]
 
 
 def validation_error(source: str, error: ValidationError) -> ScenarioError:

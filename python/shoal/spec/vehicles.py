@@ -88,4 +88,4 @@ def _remus100_model() -> type[SpecModel]:
 
 Remus100 = _remus100_model()
 
-Vehicle = tagged_union("vehicle", "vehicle", DoubleIntegrator, SurgeYaw, Remus100)
+Vehicle = tagged_union("vehicle", "vehicle", DoubleIntegrator, SurgeYaw, Remus100, default="double_integrator")
