@@ -199,7 +199,9 @@ def test_guidance_and_the_escape_do_not_go_together():
     data = shoal.Scenario.load("wall-trap").model_dump(by_alias=True)
     with pytest.raises(shoal.ScenarioError) as e:
         shoal.Scenario.from_dict({**data, "guidance": {"clearance": 3.0}})
-    assert e.value.key == "guidance"
+    # the escape the file gives is blamed, with what to do, not the whole resolved guidance table
+    assert e.value.key == "controller.escape" and e.value.value == data["controller"]["escape"]
+    assert "[guidance]" in e.value.reason and "give one of them" in e.value.reason
 
 
 def test_guidance_leads_auvs_to_goals_of_their_own_and_assigns_them():

@@ -55,7 +55,8 @@ CASES = {
                                    "agents.positions[0]", ["AUV 0", "within the required clearance 0.8 m", "agents.docked"]),
     "starts overlapping": (lambda d: {"agents": {"positions": [at(d, 0.0, 0.0), at(d, 1.2, 0.0)]}},
                            "agents.positions[1]", ["AUVs 0 and 1 start 1.2 m apart", "required separation 1.6 m"]),
-    "a start walled in": (lambda d: {"obstacles": walls_round(d, 0.0, 10.0, 4.0)}, None, ["unreachable: 1 of 2 AUVs have no way", "AUV 1"]),
+    "a start walled in": (lambda d: {"obstacles": walls_round(d, 0.0, 10.0, 4.0)}, None, ["unreachable: 1 of 2 AUVs have no way keeping",
+                                                                                "m from every obstacle", "AUV 1 at [0.0, 10.0"]),
 }
 
 

@@ -63,14 +63,17 @@ class Unreachable(ScenarioError):
     keeping only the required clearance finds (no way there: no law can fly one). ``plan`` is the engine's
     plan (``shoal._core.World.plan``): ``reachable`` (N,) and the ``reasons``."""
 
-    def __init__(self, source: str, plan: dict[str, Any], guided: bool = True):
+    def __init__(self, source: str, plan: dict[str, Any], guided: bool = True, starts: Any = None):
         self.plan = plan
         stuck = [i for i, ok in enumerate(plan["reachable"]) if not ok]
         first = stuck[0]
-        what = "" if guided else f" keeping the required clearance {plan['clearance_m']:g} m"
+        clearance, which = ((plan["clearance_m"], "the guidance's clearance") if guided
+                            else (plan["required_clearance_m"], "the required clearance"))
+        keeping = f"{clearance:.3g} m from every obstacle ({which})"
+        at = "" if starts is None else f" at {[round(float(x), 2) for x in starts[first]]} m"
         super().__init__(source, "guidance" if guided else "agents", None,
-                         f"unreachable: {len(stuck)} of {len(plan['reachable'])} AUVs have no way{what} (AUV {first} "
-                         f"{plan['reasons'][first]})")
+                         f"unreachable: {len(stuck)} of {len(plan['reachable'])} AUVs have no way keeping {keeping} "
+                         f"(AUV {first}{at} {plan['reasons'][first]})")
 
 
 class AgainstTheCurrent(Unreachable):

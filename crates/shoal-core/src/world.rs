@@ -206,9 +206,10 @@ impl<const D: usize> World<D> {
             g.validate::<D>()?;
             if spec.escape.is_some() {
                 return Err(Error::invalid(
-                    "guidance",
+                    "escape",
                     "on",
-                    "takes the place of the escape (escape): give one of them",
+                    "cannot be given with [guidance], which takes its place (the planned way goes round \
+                     what the escape would climb out of): give one of them",
                 ));
             }
             let required = spec.safety.as_ref().map_or(0.0, |s| s.clearance);

@@ -50,13 +50,13 @@ def check_reachable(scenario: Scenario) -> None:
     if scenario.guidance is None:
         plan = unguided_plan(scenario)
         if plan is not None and not plan["reachable"].all():
-            raise Unreachable(scenario.name, plan, guided=False)
+            raise Unreachable(scenario.name, plan, guided=False, starts=scenario.initial_state()[0])
     elif scenario.formation is None:  # a formation's legs are planned, a leg without a way refused, when read
         q, p = scenario.initial_state()
         # With goals of their own, the plans of the run (one per goal region); else the target's.
         plan = scenario.compiled.plan(q) if scenario.agents.goals is None else Simulation(scenario.compiled, q, p).guidance()
         if not plan["reachable"].all():
-            raise Unreachable(scenario.name, plan)
+            raise Unreachable(scenario.name, plan, starts=q)
     check_current(scenario)
 
 
@@ -149,9 +149,9 @@ def plan_unguided(scenario: Scenario) -> dict[str, Any] | None:
     try:
         measure = probe(PROBE_COARSE, clearance).plan_cells(q) * PROBE_COARSE**scenario.dim  # the region's, m^D
         found = on_cells(PROBE_CELLS[scenario.dim])
-        if found["reachable"].all() or found["resolution_m"] <= 1.0:
-            return found
-        return on_cells(CONFIRM_CELLS)  # a start without a way, said again on finer cells before it is refused
+        if not (found["reachable"].all() or found["resolution_m"] <= 1.0):
+            found = on_cells(CONFIRM_CELLS)  # a start without a way, said again on finer cells before it is refused
+        return {**found, "required_clearance_m": clearance}  # the probe's own clearance may be less
     except ValueError:  # a grid the engine will not make: no check, the run still flies
         return None
 
@@ -198,10 +198,10 @@ def drive(
     sim = Simulation(scenario.compiled, q, p)
     plan = sim.guidance()
     if plan is not None and not plan["reachable"].all():
-        raise Unreachable(scenario.name, plan)
+        raise Unreachable(scenario.name, plan, starts=q)
     plan = unguided_plan(scenario)
     if plan is not None and not plan["reachable"].all():
-        raise Unreachable(scenario.name, plan, guided=False)
+        raise Unreachable(scenario.name, plan, guided=False, starts=q)
     check_current(scenario)
     every = scenario.integrator.record_every if record_every is None else record_every
     remaining = scenario.integrator.steps

@@ -47,18 +47,19 @@ pub enum NoWay {
 }
 
 impl NoWay {
-    pub fn describe(&self, clearance: f64) -> String {
+    /// Why, in words (the clearance the way keeps is said once, by whoever reports the plan).
+    pub fn describe(&self) -> String {
         match self {
             NoWay::OutsideRegion => "starts outside the planning region (guidance.bounds)".into(),
-            NoWay::NoWay => format!(
-                "has no way to the target's safe area that keeps {clearance} m from every obstacle"
-            ),
-            NoWay::TargetBlocked => format!(
-                "cannot arrive: no point of the target's safe area keeps {clearance} m from every obstacle"
-            ),
-            NoWay::HeldBack => "starts where the obstacles push it harder than the target pulls, and the \
+            NoWay::NoWay => "has no way to the target's safe area".into(),
+            NoWay::TargetBlocked => {
+                "cannot arrive: no point of the target's safe area keeps the clearance".into()
+            }
+            NoWay::HeldBack => {
+                "starts where the obstacles push it harder than the target pulls, and the \
                                 law at rest there does not carry it to a way it can fly"
-                .into(),
+                    .into()
+            }
         }
     }
 }

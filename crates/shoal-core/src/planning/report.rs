@@ -45,10 +45,7 @@ impl PlanReport {
             reasons: Some(
                 reach
                     .iter()
-                    .map(|r| {
-                        r.as_ref()
-                            .map_or(String::new(), |r| r.describe(plan.clearance))
-                    })
+                    .map(|r| r.as_ref().map_or(String::new(), NoWay::describe))
                     .collect(),
             ),
             path: path.iter().map(|x| x.0.to_vec()).collect(),
