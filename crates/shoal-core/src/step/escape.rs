@@ -95,11 +95,18 @@ fn diagnose<const D: usize>(
         None => Some(vec![s.q[lead], s.goals[lead]]),
     };
     let Some(way) = way.filter(|w| w.len() > 1) else {
-        return (
-            "where its plan has no way (nearer to an obstacle than the planning clearance)".into(),
-            "none".into(),
-            false,
-        );
+        // Outside the planned region (carried there by a current, say) the plan has no cell at all.
+        let outside = s
+            .guidance
+            .as_ref()
+            .is_some_and(|g| g.plan_of(lead).grid.locate(s.q[lead]).is_none());
+        let cause = if outside {
+            "outside the planned region, where its plan has no way (carried out of it, or beyond \
+             guidance.bounds)"
+        } else {
+            "where its plan has no way (nearer to an obstacle than the planning clearance)"
+        };
+        return (cause.into(), "none".into(), false);
     };
     let passage = narrowest(&s.obstacles, &way, AHEAD).filter(|p| p.sides != (None, None));
     let home = s.goals[lead];
