@@ -254,6 +254,38 @@ pub enum Column<'a> {
 }
 
 impl Series {
+    /// Room for `frames` more frames in every column (a run that records every step grows them
+    /// once, not by doubling).
+    pub fn reserve(&mut self, frames: usize) {
+        let Series {
+            t,
+            min_clearance,
+            min_separation,
+            components,
+            deviation_energy,
+            arrived,
+            order,
+            close_pairs,
+            connectivity,
+            collisions,
+            navigation_error: _,
+        } = self;
+        for column in [
+            t,
+            min_clearance,
+            min_separation,
+            deviation_energy,
+            order,
+            close_pairs,
+            connectivity,
+        ] {
+            column.reserve(frames);
+        }
+        components.reserve(frames);
+        arrived.reserve(frames);
+        collisions.reserve(frames);
+    }
+
     /// Each column under its reported name (with its unit), in order; `navigation_error_m` only when
     /// it has values.
     pub fn columns(&self) -> Vec<(&'static str, Column<'_>)> {
@@ -721,25 +753,28 @@ impl Metrics {
         let speeds = &mut self.speeds;
         speeds.clear();
         speeds.extend(p.iter().map(|pi| pi.norm()));
+        // Each pair once, from its lower index (the deviation is summed with d = 0 when there is no
+        // lattice, and not reported).
+        let d = lattice_spacing.unwrap_or(0.0);
         for (i, &qi) in q.iter().enumerate() {
+            let (pi, vi) = (p[i], speeds[i]);
             for &j in neighbours.of(i) {
                 let j = j as usize;
-                if j > i {
-                    let s = (q[j] - qi).norm();
-                    min_separation = min_separation.min(s);
-                    if !known {
-                        components.union(i, j);
-                    }
-                    if let Some(d) = lattice_spacing {
-                        deviation += (s - d) * (s - d);
-                    }
-                    edges += 1;
-                    close += (s < separation) as usize;
-                    let both = speeds[i] * speeds[j];
-                    if both > 0.0 {
-                        cosines += p[i].dot(p[j]) / both;
-                        moving_pairs += 1;
-                    }
+                if j <= i {
+                    continue;
+                }
+                edges += 1;
+                if !known {
+                    components.union(i, j);
+                }
+                let s = (q[j] - qi).norm();
+                min_separation = min_separation.min(s);
+                deviation += (s - d) * (s - d);
+                close += (s < separation) as usize;
+                let both = vi * speeds[j];
+                if both > 0.0 {
+                    cosines += pi.dot(p[j]) / both;
+                    moving_pairs += 1;
                 }
             }
         }

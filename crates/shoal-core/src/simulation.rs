@@ -362,10 +362,9 @@ impl<const D: usize> Simulation<D> {
         let every = record_every.max(1);
         let first = self.state.step + 1;
         let last = self.state.step + steps;
-        sink.expect(
-            (last / every - (first - 1) / every) as usize + 1,
-            self.state.q.len(),
-        );
+        let frames = (last / every - (first - 1) / every) as usize + 1;
+        sink.expect(frames, self.state.q.len());
+        self.metrics.series.reserve(frames);
         if self.state.divergence.is_some() {
             return;
         }

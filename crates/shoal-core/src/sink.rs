@@ -99,7 +99,11 @@ impl<const D: usize> FrameSink<D> for Frames {
             (&mut self.p, frame.p),
             (&mut self.u, frame.u),
         ] {
-            dst.extend(src.iter().flat_map(|v| v.0));
+            let start = dst.len();
+            dst.resize(start + src.len() * D, 0.0);
+            for (to, v) in dst[start..].chunks_exact_mut(D).zip(src) {
+                to.copy_from_slice(&v.0);
+            }
         }
         for o in frame.obstacles.unwrap_or_default() {
             self.obstacles.extend_from_slice(&o.anchor.0);
