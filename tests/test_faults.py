@@ -267,6 +267,21 @@ def test_ctrl_c_during_a_sweep_exits_130_at_once_and_resumes(tmp_path, uninterru
     assert main(argv) == 0 and results_of(out).equals(uninterrupted)
 
 
+def a_long_run_writing(out: Path, staged_in: Path) -> subprocess.Popen:
+    """`shoal run paper` into ``out`` for far longer than any test waits, in a process Ctrl-C reaches,
+    returned once its staging folder is in ``staged_in`` (its standard error piped, as text)."""
+    import time
+
+    child = start_interruptible([sys.executable, "-m", "shoal.cli", "run", "paper", "--out", str(out), "--no-figures",
+                                 "--set", "integrator.duration=100000", "--set", "integrator.record_every=1000"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not partials(staged_in) and time.monotonic() < deadline and child.poll() is None:
+        time.sleep(0.05)
+    assert partials(staged_in), "the run never started writing"
+    return child
+
+
 def test_ctrl_c_during_a_run_exits_130_cleanly_and_leaves_nothing(previous, tmp_path):
     """SIGINT once the run is writing (its staging folder exists): exit 130, no traceback, the previous
     run intact, nothing half-written left."""
@@ -274,13 +289,7 @@ def test_ctrl_c_during_a_run_exits_130_cleanly_and_leaves_nothing(previous, tmp_
 
     out = copy_of(previous, tmp_path)
     before = tree(out)
-    child = start_interruptible([sys.executable, "-m", "shoal.cli", "run", "paper", "--out", str(out), "--no-figures",
-                                 "--set", "integrator.duration=100000", "--set", "integrator.record_every=1000"],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not partials(out) and time.monotonic() < deadline and child.poll() is None:
-        time.sleep(0.05)
-    assert partials(out), "the run never started writing"
+    child = a_long_run_writing(out, out)
     time.sleep(0.5)
     interrupt(child)
     _, err = child.communicate(timeout=120)
@@ -292,16 +301,7 @@ def test_a_second_ctrl_c_while_the_program_ends_still_exits_130(tmp_path):
     """Ctrl-C twice, the second as soon as the first is reported: the program still exits 130 with no
     traceback (Python puts SIGINT's default back while it shuts down, so an unguarded second signal
     would end it by the signal)."""
-    import time
-
-    out = tmp_path / "out"
-    child = start_interruptible([sys.executable, "-m", "shoal.cli", "run", "paper", "--out", str(out), "--no-figures",
-                                 "--set", "integrator.duration=100000", "--set", "integrator.record_every=1000"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not partials(tmp_path) and time.monotonic() < deadline and child.poll() is None:
-        time.sleep(0.05)
-    assert partials(tmp_path), "the run never started writing"
+    child = a_long_run_writing(tmp_path / "out", tmp_path)
     interrupt(child)
     seen = []
     while not any("interrupted" in line for line in seen) and (line := child.stderr.readline()):
