@@ -220,6 +220,7 @@ impl Vehicle {
                     loiter: 0.0,
                     climb: a_max,
                     climb_rate: depth_rate_max,
+                    astern: 0.0,
                 }),
             },
             Vehicle::Remus100(remus) => {
@@ -243,6 +244,8 @@ impl Vehicle {
                         climb: v.a_ref,
                         // The slower of its climb and its dive: the filter's box is symmetric.
                         climb_rate: v.w_max.min(v.w_dive),
+                        // Its guidance backs it at up to u_astern, the propeller reversed.
+                        astern: v.u_astern,
                     }),
                 }
             }

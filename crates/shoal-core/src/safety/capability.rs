@@ -42,6 +42,10 @@ pub struct Heading {
     /// Largest vertical acceleration (m/s²) and vertical speed (m/s) in 3-D.
     pub climb: f64,
     pub climb_rate: f64,
+    /// The largest speed (m/s) it may back at, its propeller reversed (0: it never backs). The filter
+    /// lets a vehicle below its steerage way back only where going ahead cannot keep its barriers
+    /// ([`Capability::astern`]): at rest its box otherwise holds only "ahead".
+    pub astern: f64,
 }
 
 impl Heading {
@@ -125,6 +129,35 @@ impl Capability {
     }
 }
 
+impl Capability {
+    /// The accelerations (m/s²) of a vehicle that may back (`Heading::astern` > 0) at velocity `p`
+    /// (m/s, through the water) with heading `psi` (rad) over one step `dt` (s), below its steerage way
+    /// (its speed along its heading short of its loiter speed, or astern): along its heading from
+    /// backing at most `astern` to its top speed within its surge limit, and across it only while it
+    /// moves ahead (astern its fins do not steer it); in 3-D as [`Self::achievable`]. None for a vehicle
+    /// that never backs, or one under way.
+    pub fn astern<const D: usize>(&self, p: Vector<D>, psi: f64, dt: f64) -> Option<Achievable<D>> {
+        let h = self.heading.as_ref().filter(|h| h.astern > 0.0)?;
+        let (cos, sin) = (psi.cos(), psi.sin());
+        let ahead = p.0[0] * cos + p.0[1] * sin;
+        if ahead >= h.loiter {
+            return None;
+        }
+        let mut set = self.achievable(p, psi, dt);
+        let mut t = Vector::ZERO;
+        let mut n = Vector::ZERO;
+        (t.0[0], t.0[1]) = (cos, sin);
+        (n.0[0], n.0[1]) = (-sin, cos);
+        set.frame = Some((t, n));
+        let top = self.v_max.unwrap_or(f64::INFINITY);
+        set.lo[0] = -h.surge.min(((ahead + h.astern) / dt).max(0.0));
+        set.hi[0] = h.surge.min(((top - ahead) / dt).max(0.0));
+        let side = if ahead > 0.0 { h.sideways(ahead) } else { 0.0 };
+        (set.lo[1], set.hi[1]) = (-side, side);
+        Some(set)
+    }
+}
+
 impl<const D: usize> Achievable<D> {
     fn axis(&self, k: usize) -> Vector<D> {
         let (t, n) = self.frame.expect("a box");
@@ -197,6 +230,7 @@ mod tests {
                 loiter: 0.0,
                 climb: 0.1,
                 climb_rate: 0.5,
+                astern: 0.3,
             }),
         }
     }

@@ -233,6 +233,11 @@ impl<const D: usize> Own<D> {
         };
         (v, speed, course)
     }
+
+    /// The speed (m/s) of the velocity its command acts on along its heading: < 0 backing.
+    fn ahead(&self) -> f64 {
+        self.command.0[0] * self.heading.cos() + self.command.0[1] * self.heading.sin()
+    }
 }
 
 /// Where the vehicles that cannot rest (their fins turn them only as they move) loiter once arrived: one
@@ -693,7 +698,11 @@ impl Filter {
         } else {
             me.p + me.drift
         };
-        let achievable = self.vehicle.achievable(me.command, me.heading, self.dt);
+        // Backing, its box is the one astern (the normal one is along its course, here astern).
+        let achievable = match self.vehicle.astern(me.command, me.heading, self.dt) {
+            Some(astern) if me.ahead() < 0.0 => astern,
+            _ => self.vehicle.achievable(me.command, me.heading, self.dt),
+        };
         achievable.faces(constraints);
         // The backup: braking over the ground at α (to a stop within the step when that is gentler),
         // the nearest the vehicle can have of it.
@@ -814,6 +823,19 @@ impl Filter {
         if self.turn != 0.0 && wanted.dot(u) < 0.5 * wanted.norm_squared() {
             (u, outcome) = lp::solve(constraints, hard, radius, turned_right(wanted, self.turn));
         }
+        // Below steerage way, where going ahead cannot keep its barriers (a neighbour or an obstacle
+        // ahead, closing as it drifts), a vehicle that may back does: at rest it cannot turn away, and
+        // left to drift it would run in. Its box's faces come first among the constraints.
+        let mut achievable = achievable;
+        if outcome != Outcome::Feasible {
+            if let Some(astern) = self.vehicle.astern(me.command, me.heading, self.dt) {
+                let mut faces = Vec::with_capacity(2 * D);
+                astern.faces(&mut faces);
+                constraints[..faces.len()].copy_from_slice(&faces);
+                (u, outcome) = lp::solve(constraints, hard, radius, wanted);
+                achievable = astern;
+            }
+        }
         // Relaxed or not, the vehicle can do no more than its box.
         if achievable.radius.is_infinite() {
             u = achievable.nearest(u);
@@ -896,7 +918,13 @@ impl Filter {
         if h.radius <= 0.0 || me.loiter.is_some() || (self.hold && me.rest <= 0.0) {
             return None;
         }
-        let (_, speed, course) = me.course();
+        let (_, mut speed, mut course) = me.course();
+        if me.ahead() < 0.0 {
+            // Backing: ahead is along its heading, its speed that way below zero.
+            let mut heading = Vector::ZERO;
+            (heading.0[0], heading.0[1]) = (me.heading.cos(), me.heading.sin());
+            (speed, course) = (-speed, heading);
+        }
         let along = wanted.dot(course);
         if speed >= h.loiter || along > 0.0 {
             return None;
