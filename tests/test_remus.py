@@ -284,3 +284,38 @@ def test_a_remus_at_rest_with_its_way_behind_it_goes_ahead_to_steerage_way_and_t
     data["integrator"] |= {"duration": 400.0, "record_every": 500}
     m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
     assert m["all_arrived"] and m["collisions"] == 0, m["arrival_time_s"]
+
+
+def backing_world(name: str, obstacles: list, target: list, positions: list, velocities: list) -> dict:
+    data = shoal.Scenario.load("paper-remus").to_dict()
+    data.update(name=name, obstacles=obstacles, provenance={})
+    data["target"] = {"position": target, "safe_radius": 10.0}
+    data["agents"] = {"positions": positions, "velocities": velocities}
+    data["integrator"] |= {"duration": 300.0, "record_every": 500}
+    return data
+
+
+def test_a_remus_at_rest_drifting_onto_a_disc_ahead_backs_off_and_arrives():
+    """A REMUS at rest drifting at 1 cm/s toward a disc whose surface is 1.05 m ahead of its centre (the
+    clearance kept is 1.0 m), its target beyond the disc: at rest its box holds only "ahead", into the
+    disc, so the obstacle barrier gave way and it drifted in (52 s, 0.25 m inside the clearance). Where
+    going ahead cannot keep its barriers it backs (its propeller reversed, up to u_astern), keeps its
+    clearance, and then finds its way round the disc."""
+    data = backing_world("at-rest-facing-a-disc", [{"type": "disc", "centre": [4.05, 0.0], "radius": 3.0}],
+                         [60.0, 0.0], [[0.0, 0.0]], [[0.01, 0.0]])
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["collisions"] == 0, m["collision_events"][:2]
+    assert m["min_clearance_m"] >= m["required_clearance_m"]
+    assert m["all_arrived"], m["arrival_time_s"]
+
+
+def test_two_remus_at_rest_nose_to_nose_back_apart_instead_of_drifting_together():
+    """Two REMUSes at rest nose to nose, 1.9 m apart and drifting together at 1 cm/s each, their target
+    abeam: the lattice's repulsion asks them apart, which at rest a torpedo can do only astern, so the
+    pair barrier gave way and they drifted into contact (14 s, closest centres 1.34 m against 1.6 m).
+    They back apart until going ahead keeps the barrier, and both arrive."""
+    data = backing_world("nose-to-nose", [], [0.0, 60.0], [[0.0, 0.0], [1.9, 0.0]], [[0.01, 0.0], [-0.01, 0.0]])
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["collisions"] == 0, m["collision_events"][:2]
+    assert m["min_separation_m"] >= m["required_separation_m"]
+    assert m["all_arrived"], m["arrival_time_s"]

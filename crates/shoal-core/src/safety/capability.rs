@@ -252,4 +252,26 @@ mod tests {
         let rest = torpedo(0.0).achievable(Vector([0.0, 0.0]), 0.0, 0.1);
         assert!((rest.nearest(Vector([0.0, -1.0])).0[1] + 0.1).abs() < 1e-12);
     }
+
+    #[test]
+    fn below_steerage_way_a_torpedo_that_may_back_has_a_box_astern_and_none_under_way() {
+        let mut remus = torpedo(5.0);
+        if let Some(h) = remus.heading.as_mut() {
+            h.loiter = 0.5;
+        }
+        // At rest, pointed along +x: along its heading from −0.1 (astern) to +0.1, nothing across.
+        let rest = remus.astern(Vector([0.0, 0.0]), 0.0, 0.1).expect("below steerage way");
+        let u = rest.nearest(Vector([-3.0, 2.0]));
+        assert!((u - Vector([-0.1, 0.0])).norm() < 1e-12, "{u:?}");
+        // Backing at its astern speed already (0.3 m/s along −x): no faster astern, ahead as before.
+        let backing = remus.astern(Vector([-0.3, 0.0]), 0.0, 0.1).expect("backing");
+        assert!(backing.nearest(Vector([-1.0, 0.0])).norm() < 1e-12);
+        assert!((backing.nearest(Vector([1.0, 0.0])).0[0] - 0.1).abs() < 1e-12);
+        // Under way at steerage way it never backs; nor does a torpedo without a propeller astern.
+        assert!(remus.astern(Vector([0.5, 0.0]), 0.0, 0.1).is_none());
+        if let Some(h) = remus.heading.as_mut() {
+            h.astern = 0.0;
+        }
+        assert!(remus.astern(Vector([0.0, 0.0]), 0.0, 0.1).is_none());
+    }
 }
