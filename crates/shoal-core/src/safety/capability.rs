@@ -260,11 +260,15 @@ mod tests {
             h.loiter = 0.5;
         }
         // At rest, pointed along +x: along its heading from −0.1 (astern) to +0.1, nothing across.
-        let rest = remus.astern(Vector([0.0, 0.0]), 0.0, 0.1).expect("below steerage way");
+        let rest = remus
+            .astern(Vector([0.0, 0.0]), 0.0, 0.1)
+            .expect("below steerage way");
         let u = rest.nearest(Vector([-3.0, 2.0]));
         assert!((u - Vector([-0.1, 0.0])).norm() < 1e-12, "{u:?}");
         // Backing at its astern speed already (0.3 m/s along −x): no faster astern, ahead as before.
-        let backing = remus.astern(Vector([-0.3, 0.0]), 0.0, 0.1).expect("backing");
+        let backing = remus
+            .astern(Vector([-0.3, 0.0]), 0.0, 0.1)
+            .expect("backing");
         assert!(backing.nearest(Vector([-1.0, 0.0])).norm() < 1e-12);
         assert!((backing.nearest(Vector([1.0, 0.0])).0[0] - 0.1).abs() < 1e-12);
         // Under way at steerage way it never backs; nor does a torpedo without a propeller astern.
