@@ -6,8 +6,9 @@ paper's law, ``[safety.filter]`` and ``[guidance]`` as documented, nothing tuned
 
 A world is drawn from each seed ``first … first + worlds - 1``. Prints, per kind and in all, how many
 worlds were refused before flying (exit 2 from ``shoal run``), succeeded (every AUV in, no collision),
-stalled (reported as such, with its cause), had a collision, or ended unfinished, and every world that did
-not succeed with what it takes to rerun it (``world_scenario(seed, kind, n)``). ``--kind K`` draws every world of kind K; ``--check`` flies none: each world is only read and planned
+stalled (reported as such, with its cause), had a collision, or ended unfinished, how many worlds flown
+had every AUV in its safe area at the end and how many had AUVs that arrived and were pushed out again (a
+run succeeds only with every AUV in at the end), and every world that did not succeed with what it takes to rerun it (``world_scenario(seed, kind, n)``). ``--kind K`` draws every world of kind K; ``--check`` flies none: each world is only read and planned
 (refused, or taken), to count the refusals over many seeds quickly. The number of AUVs is drawn
 log-uniformly from ``--smallest`` to ``--largest`` (a band of sizes; a smaller cap keeps a run short); ``--n`` gives every world that many instead.
 """
@@ -23,9 +24,10 @@ OUTCOMES = ("refused", "success", "stalled", "collision", "unfinished", "diverge
 
 
 def fly(seed: int, largest: int, size: int | None = None, smallest: int | None = None,
-        check: bool = False, only: str | None = None) -> tuple[int, str, int, str, str]:
-    """(seed, kind, AUVs, outcome, what happened) of the world drawn from ``seed``; with ``check``, only
-    whether it is refused (read and planned, one step flown: outcome ``taken`` if it is not)."""
+        check: bool = False, only: str | None = None) -> tuple[int, str, int, str, str, tuple[int, int, int] | None]:
+    """(seed, kind, AUVs, outcome, what happened, (AUVs in at the end, AUVs, AUVs that arrived and are out at
+    the end); None if not flown) of the world drawn from ``seed``; with ``check``, only whether it is refused (read and
+    planned, one step flown: outcome ``taken`` if it is not)."""
     import math
 
     import numpy as np
@@ -43,17 +45,18 @@ def fly(seed: int, largest: int, size: int | None = None, smallest: int | None =
         scenario = worlds.world_scenario(seed, kind, n)
         if check:
             shoal.simulate(scenario.with_changes(**{"integrator.duration": scenario.integrator.dt}), threads=1)
-            return seed, kind, n, "taken", "not refused"
+            return seed, kind, n, "taken", "not refused", None
         m = shoal.simulate(scenario, threads=1).metrics
     except shoal.ScenarioError as e:
-        return seed, kind, n, "refused", f"{e.key}: {e.reason}"
+        return seed, kind, n, "refused", f"{e.key}: {e.reason}", None
     except shoal.RunDiverged as e:
-        return seed, kind, n, "diverged", str(e)
-    note = f"{m['arrived']}/{m['n_agents']} arrived, {m['collisions']} collisions, {time.perf_counter() - clock:.0f} s"
+        return seed, kind, n, "diverged", str(e), None
+    note = (f"{m['arrived']}/{m['n_agents']} arrived, {m['in_at_end']} in at the end, {m['collisions']} collisions, "
+            f"{time.perf_counter() - clock:.0f} s")
     for e in m["stall_events"]:
         if e["ended_s"] is None:
             note += f"; {len(e['auvs'])} stalled since {e['since_s']:.0f} s {e['cause']}"
-    return seed, kind, n, m["outcome"], note
+    return seed, kind, n, m["outcome"], note, (m["in_at_end"], m["n_agents"], len(m["pushed_out"]))
 
 
 def main() -> None:
@@ -73,11 +76,11 @@ def main() -> None:
     with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
         for done in concurrent.futures.as_completed([pool.submit(fly, seed, args.largest, args.n, args.smallest, args.check, args.kind) for seed in seeds]):
             results.append(done.result())
-            seed, kind, n, outcome, note = results[-1]
+            seed, kind, n, outcome, note, _ = results[-1]
             print(f"  seed {seed}: {kind}, {n} AUVs: {outcome}: {note}", flush=True)
     results.sort()
     counts: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
-    for _, kind, _, outcome, _ in results:
+    for _, kind, _, outcome, _, _ in results:
         counts[kind][outcome] += 1
         counts["all"][outcome] += 1
     sizes = f"{args.n}" if args.n is not None else f"{args.smallest}–{args.largest}"
@@ -89,7 +92,11 @@ def main() -> None:
     flown = sum(counts["all"][o] for o in OUTCOMES if o not in ("refused", "taken"))
     if flown:
         print(f"success among the worlds flown: {counts['all']['success']}/{flown}")
-    for seed, kind, n, outcome, note in results:
+        ends = [r[5] for r in results if r[5] is not None]
+        print(f"every AUV in at the end: {sum(e[0] == e[1] for e in ends)}/{len(ends)} worlds flown "
+              f"({sum(e[0] for e in ends)}/{sum(e[1] for e in ends)} AUVs); with AUVs that arrived and were out "
+              f"at the end: {sum(e[2] > 0 for e in ends)} ({sum(e[2] for e in ends)} AUVs)")
+    for seed, kind, n, outcome, note, _ in results:
         if outcome not in ("success", "taken") or (outcome == "taken" and kind == "impossible"):
             print(f"world_scenario({seed}, {kind!r}, {n}): {outcome}: {note}")
 

@@ -128,6 +128,27 @@ def test_shoal_run_exits_2_on_an_unreachable_target_and_writes_nothing(tmp_path,
     assert not (tmp_path / "runs").exists()
 
 
+def test_shoal_run_plans_once_with_guidance(tmp_path):
+    """`shoal run` checks every start for a way before anything is written; the simulation it flies is the
+    one made for that check, so its plans are made once (they were made twice: for the check and again
+    for the run). Counted through the engine's count of plans, for a shared target and for goals of
+    their own."""
+    from shoal._core import Simulation, plans_made
+
+    shared = shoal.Scenario.load("cul-de-sac-discs").with_changes(**{"integrator.duration": 2.0})
+    own = shared.with_changes(name="own-goals", **{"agents.goals": [[x + 5.0, y + 150.0] for x, y in shared.initial_state()[0]]})
+    for scenario in (shared, own):
+        before = plans_made()
+        Simulation(scenario.compiled, *scenario.initial_state())
+        plans = plans_made() - before
+        assert plans >= 1
+        path = tmp_path / f"{scenario.name}.toml"
+        path.write_text(scenario.to_toml(), encoding="utf-8")
+        before = plans_made()
+        assert main(["run", str(path), "--out", str(tmp_path / "runs"), "--no-figures"]) == 0
+        assert plans_made() - before == plans, scenario.name
+
+
 def test_a_gap_narrower_than_the_clearance_is_no_way():
     """Two walls leave a 5 m gap: closed to a 3 m clearance, open to a 1 m one as geometry; and closed
     to the law, whose repulsion of two flat faces 2.5 m away outweighs the target's pull there, so the

@@ -48,8 +48,10 @@ def test_the_run_summary_names_the_stall(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "runs"), "--no-figures"]) == 0
     out = capsys.readouterr().out
     assert "stalled" in out and "obstacle" in out
+    assert "in at end" in out and "0/3" in out
     metrics = json.loads((tmp_path / "runs" / "wall-trap" / "metrics.json").read_text(encoding="utf-8"))
     assert metrics["outcome"] == "stalled" and metrics["stalled"] == [0, 1, 2]
+    assert metrics["in_at_end"] == 0 and not metrics["all_in_at_end"]
 
 
 def _base(**changes) -> dict:
@@ -193,6 +195,35 @@ def test_an_auv_held_outside_a_full_safe_area_is_let_in_by_those_that_have_arriv
     assert m["outcome"] == "success" and m["collisions"] == 0 and m["arrived"] == 20
     let_in = [e for e in m["stall_events"] if e["recovery"].startswith("let in")]
     assert [e["auvs"] for e in let_in] == [[19]] and let_in[0]["ended_s"] is not None
+
+
+def test_a_lasting_stall_is_one_event_though_its_description_changes():
+    """Held outside the full safe area without recovery, the 20th AUV is one stall to the end, examined
+    again every window: its distance from the goal, in the cause, changes by a few centimetres (18.1 m,
+    then 18.0 m), which once made a new event at each change."""
+    held = shoal.simulate(_full(recover=False)).metrics
+    events = [e for e in held["stall_events"] if 19 in e["auvs"]]
+    assert len(events) == 1, events
+    assert events[0]["ended_s"] is None and "no room left" in events[0]["cause"]
+
+
+def test_an_auv_pushed_out_of_its_safe_area_at_the_end_is_no_success():
+    """An AUV arrives at 46 s; a disc then comes to rest on the target and pushes it out, 13 m off, to the
+    end of the run. It arrived once, but is not in at the end: the run is no success, its outcome says it
+    stalled, and `pushed_out` names it."""
+    data = {"name": "pushed", "target": {"position": [60.0, 0.0], "safe_radius": 3.0},
+            "agents": {"positions": [[0.0, 0.0]]},
+            "obstacles": [{"centre": [60.0, 40.0], "radius": 4.0, "waypoints": [[60.0, 60.0, 40.0], [80.0, 60.0, 0.0]]}],
+            "integrator": {"duration": 150.0, "record_every": 100}}
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["all_arrived"] and m["arrived"] == 1 and m["arrival_time_s"][0] < 60.0
+    assert not m["all_in_at_end"] and m["in_at_end"] == 0 and m["pushed_out"] == [0]
+    assert m["collisions"] == 0 and not m["success"]
+    assert m["outcome"] == "stalled" and m["stalled"] == [0]
+    # Without the disc it stays in: a success, every AUV in at the end.
+    data["obstacles"] = []
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["success"] and m["outcome"] == "success" and m["in_at_end"] == 1 and m["pushed_out"] == []
 
 
 def _hole(recover: bool) -> shoal.Scenario:

@@ -442,6 +442,10 @@ def test_success_criteria_and_summary_statistics(grid_sweep):
                              root=Path(sweep.source).parent)
     from shoal.studies.sweep.results import success_column
 
+    # Every AUV came in once, but not every one is in at the end: no success.
+    frame["all_in_at_end"] = pd.array([False] * 8, dtype="boolean")
+    assert not success_column(frame, sweep.success).any()
+    frame["all_in_at_end"] = pd.array([True] * 8, dtype="boolean")
     assert success_column(frame, sweep.success).all()
     assert not success_column(frame, strict.success).any()
     frame["success"] = success_column(frame, sweep.success)

@@ -128,3 +128,7 @@ def solve_program(normals: np.ndarray, offsets: list[float], target: list[float]
     """The safety filter's program: the u (D) closest to ``target`` with ‖u‖ ≤ ``radius`` and
     ``normals[k]·u ≤ offsets[k]`` (normals (K, D), unit), the first ``hard`` of which must hold; and its
     outcome, "feasible", "soft_relaxed" or "hard_relaxed"."""
+
+def plans_made() -> int:
+    """How many plans (guidance's grids and fields: first plans, replans, closures, checks) the engine has
+    made in this process."""

@@ -40,6 +40,9 @@ pub struct AgentRecord {
     pub min_clearance_obstacle: i64,
     /// First time within the safe radius of its goal (s), NaN if never.
     pub arrival_time: f64,
+    /// Whether it is within the safe radius of its goal at the state measured last (at the end of a run:
+    /// whether it is in then; one that arrived can have been pushed out since).
+    pub inside: bool,
     /// Distance travelled over ground (m), through the water plus the current's drift.
     pub path_length: f64,
     /// Control effort `Σ_k ‖u_k‖² dt` (m²/s³).
@@ -78,6 +81,7 @@ impl Default for AgentRecord {
             min_clearance_time: f64::NAN,
             min_clearance_obstacle: -1,
             arrival_time: f64::NAN,
+            inside: false,
             path_length: 0.0,
             control_effort: 0.0,
             obstacle_collisions: 0,
@@ -458,7 +462,8 @@ impl Metrics {
             if record.onset.is_some() {
                 record.obstacle_collisions += 1;
             }
-            if record.arrival_time.is_nan() && (qi - goals[i]).norm_squared() <= safe2 {
+            record.inside = (qi - goals[i]).norm_squared() <= safe2;
+            if record.arrival_time.is_nan() && record.inside {
                 record.arrival_time = t;
             }
         });
@@ -919,6 +924,7 @@ pub struct AgentsReport {
     pub min_clearance_time: Vec<f64>,
     pub min_clearance_obstacle: Vec<i64>,
     pub arrival_time: Vec<f64>,
+    pub in_at_end: Vec<bool>,
     pub path_length: Vec<f64>,
     pub control_effort: Vec<f64>,
     pub obstacle_collisions: Vec<u64>,
@@ -957,6 +963,7 @@ impl Metrics {
                 min_clearance_time: self.per_agent(|a| a.min_clearance_time),
                 min_clearance_obstacle: self.per_agent(|a| a.min_clearance_obstacle),
                 arrival_time: self.per_agent(|a| a.arrival_time),
+                in_at_end: self.per_agent(|a| a.inside),
                 path_length: self.per_agent(|a| a.path_length),
                 control_effort: self.per_agent(|a| a.control_effort),
                 obstacle_collisions: self.per_agent(|a| a.obstacle_collisions),

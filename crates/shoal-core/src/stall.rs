@@ -5,9 +5,10 @@
 //! 2 and 3"); with guidance the step's escape stage then tries to recover, by planning again with that
 //! passage closed (see [`crate::planning::Guidance::replace_plan`]). A stall that lasts is examined again
 //! after every further window without progress (what held it may have gone, or the AUV been carried
-//! elsewhere); found held by another cause, or recovered from otherwise, its AUVs leave their event for a
-//! new one (from the same `since_s`), and the old one ends. Only a stall's first diagnosis closes a
-//! passage ([`Stalls::examined_before`]). What could not be recovered is in the run's report; an AUV
+//! elsewhere); found held by another cause, its AUVs leave their event for a new one (from the same
+//! `since_s`), and the old one ends; found held as before, the event stays one, its description (how many
+//! AUVs hold it, which stall with it) brought up to date and a new recovery added to those tried. Only a
+//! stall's first diagnosis closes a passage ([`Stalls::examined_before`]). What could not be recovered is in the run's report; an AUV
 //! that is in at the end of the run is not stalled there, even if it came in after the last check.
 //!
 //! Progress is measured along the AUV's way: the fall of the field's T between two checks under the
@@ -75,8 +76,9 @@ impl StallSpec {
     }
 }
 
-/// One stall: which AUVs, where (their centroid, m), since when (s), its likely cause, what was done,
-/// and when it ended (s; None if it lasted to the end of the run).
+/// One stall: which AUVs, where (their centroid when last examined, m), since when (s), its likely
+/// cause (as last examined), what was done (each recovery tried, in turn, joined by "; then "), and when
+/// it ended (s; None if it lasted to the end of the run).
 #[derive(Clone, Debug, Serialize)]
 pub struct StallEvent {
     pub auvs: Vec<u32>,
@@ -85,6 +87,21 @@ pub struct StallEvent {
     pub cause: String,
     pub recovery: String,
     pub ended_s: Option<f64>,
+    /// What holds it, without the counts that change from window to window (see [`Cause::kind`]).
+    #[serde(skip)]
+    kind: String,
+    /// The last recovery tried.
+    #[serde(skip)]
+    last_recovery: String,
+}
+
+/// The likely cause of a stall: what holds it (`kind`: which passage, or which sort of crowd; one lasting
+/// stall is one event while its kind stays) and its description (`text`: with the counts and widths seen
+/// at that examination).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cause {
+    pub kind: String,
+    pub text: String,
 }
 
 /// What stall detection reports: per AUV whether it was stalled at the end and since when (s; None if
@@ -185,53 +202,80 @@ impl<const D: usize> Stalls<D> {
         newly
     }
 
-    /// Records a stall event of `auvs` (stalled since their windows began) at step `step`: where, the
-    /// likely `cause`, the `recovery` tried. With `recovered`, their watches start again (a new way).
-    /// AUVs examined again whose events already say as much stay in them; otherwise they leave them for
-    /// the new one.
+    /// Records the stall of `auvs` (stalled since their windows began) at step `step`: where, the likely
+    /// `cause`, the `recovery` tried. If some of them are in an event held by the same kind of cause (a
+    /// stall examined again), that event goes on: all of them are in it, its description is the one seen
+    /// now and a recovery other than the last is added; otherwise they leave their events for a new one.
+    /// With `recovered` and a recovery new to an AUV, its watch starts again (a new way).
     pub fn record(
         &mut self,
         step: u64,
         q: &[Vector<D>],
         auvs: &[usize],
-        cause: String,
+        cause: Cause,
         recovery: String,
         recovered: bool,
     ) {
         for &i in auvs {
             self.examined[i] = step;
         }
-        let same = |e: &Option<u32>| {
-            e.is_some_and(|e| {
-                let e = &self.events[e as usize];
-                e.cause == cause && e.recovery == recovery
-            })
-        };
-        if auvs.iter().all(|&i| same(&self.event[i])) {
-            return;
-        }
-        let left: Vec<u32> = auvs.iter().filter_map(|&i| self.event[i].take()).collect();
-        for e in left {
-            self.end(e as usize, step);
-        }
-        let k = self.events.len() as u32;
         let centre =
             auvs.iter().fold(Vector::<D>::ZERO, |a, &i| a + q[i]) * (1.0 / auvs.len() as f64);
-        let since = auvs.iter().map(|&i| self.since[i]).min().unwrap_or(step);
-        self.events.push(StallEvent {
-            auvs: auvs.iter().map(|&i| i as u32).collect(),
-            position: centre.0.to_vec(),
-            since_s: since as f64 * self.dt,
-            cause,
-            recovery,
-            ended_s: None,
-        });
+        let since = auvs.iter().map(|&i| self.since[i]).min().unwrap_or(step) as f64 * self.dt;
+        let going_on = auvs
+            .iter()
+            .filter_map(|&i| self.event[i])
+            .filter(|&e| self.events[e as usize].kind == cause.kind)
+            .min();
+        let k = going_on.unwrap_or(self.events.len() as u32);
         for &i in auvs {
-            self.event[i] = Some(k);
-            if recovered {
+            let before = self.event[i].map(|e| self.events[e as usize].last_recovery.clone());
+            if recovered && before.as_ref() != Some(&recovery) {
                 // A new way: the event ends once they progress along it.
                 self.gained[i] = 0.0;
             }
+        }
+        let left: Vec<u32> = auvs
+            .iter()
+            .filter_map(|&i| self.event[i].filter(|&e| e != k))
+            .collect();
+        for &i in auvs {
+            self.event[i] = Some(k);
+        }
+        for e in left {
+            self.end(e as usize, step);
+        }
+        let e = match going_on {
+            Some(k) => &mut self.events[k as usize],
+            None => {
+                self.events.push(StallEvent {
+                    auvs: Vec::new(),
+                    position: Vec::new(),
+                    since_s: since,
+                    cause: String::new(),
+                    recovery: String::new(),
+                    ended_s: None,
+                    kind: cause.kind.clone(),
+                    last_recovery: String::new(),
+                });
+                self.events.last_mut().unwrap()
+            }
+        };
+        for &i in auvs {
+            if !e.auvs.contains(&(i as u32)) {
+                e.auvs.push(i as u32);
+            }
+        }
+        e.auvs.sort_unstable();
+        e.position = centre.0.to_vec();
+        e.since_s = e.since_s.min(since);
+        e.cause = cause.text;
+        if e.last_recovery != recovery {
+            if !e.recovery.is_empty() {
+                e.recovery.push_str("; then ");
+            }
+            e.recovery.push_str(&recovery);
+            e.last_recovery = recovery;
         }
     }
 
@@ -301,6 +345,14 @@ impl<const D: usize> Stalls<D> {
 mod tests {
     use super::*;
 
+    /// A cause whose kind is its text.
+    fn cause(text: &str) -> Cause {
+        Cause {
+            kind: text.into(),
+            text: text.into(),
+        }
+    }
+
     /// Two AUVs 100 m from their goal: one holds still, one closes in at 1 m/s. Checked once a second,
     /// only the one that holds still is stalled, once its window of no progress has passed.
     #[test]
@@ -318,7 +370,7 @@ mod tests {
             let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
             if !newly.is_empty() {
                 assert_eq!(newly, vec![0]);
-                stalls.record(step, &q, &newly, "held".into(), "none".into(), false);
+                stalls.record(step, &q, &newly, cause("held"), "none".into(), false);
                 first.get_or_insert(step as f64 * dt);
             }
         }
@@ -346,12 +398,12 @@ mod tests {
                 continue;
             }
             examined.push(step);
-            let cause = if step < 60 {
+            let why = if step < 60 {
                 "against obstacle 0"
             } else {
                 "held among 3 AUVs"
             };
-            stalls.record(step, &q, &newly, cause.into(), "none".into(), false);
+            stalls.record(step, &q, &newly, cause(why), "none".into(), false);
         }
         assert_eq!(examined, vec![30, 60, 90]);
         let report = stalls.report(100, |_| false);
@@ -377,12 +429,12 @@ mod tests {
         for step in 1..=30u64 {
             let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
             if !newly.is_empty() {
-                stalls.record(step, &q, &newly[..1], "held".into(), "none".into(), false);
+                stalls.record(step, &q, &newly[..1], cause("held"), "none".into(), false);
                 stalls.record(
                     step,
                     &q,
                     &newly[1..],
-                    "pressed".into(),
+                    cause("pressed"),
                     "none".into(),
                     false,
                 );
@@ -397,6 +449,49 @@ mod tests {
         assert_eq!(ended, vec![Some(31.0), None]);
         // Only the report says so: the watch goes on as it was.
         assert!(stalls.examined_before(0));
+    }
+
+    /// One stall that lasts, held by the same kind of cause, is one event however the counts in its
+    /// description change from window to window (it once made a new event at each: "held among 6",
+    /// then 7, 8, ...): its description is the last seen, an AUV that joins it is in it, and each new
+    /// recovery is added to the ones tried.
+    #[test]
+    fn a_lasting_stall_whose_counts_change_is_one_event() {
+        let dt = 1.0;
+        let home = [Vector([100.0, 0.0]), Vector([100.0, 5.0])];
+        let q = vec![Vector([0.0, 0.0]), Vector([0.0, 5.0])];
+        let mut stalls = Stalls::new(&StallSpec::default(), &q, dt);
+        let mut examined = 0;
+        for step in 1..=150u64 {
+            let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
+            if newly.is_empty() {
+                continue;
+            }
+            examined += 1;
+            // AUV 1 is found stalled with AUV 0 from the second examination on.
+            let auvs: Vec<usize> = newly
+                .into_iter()
+                .filter(|&i| i == 0 || step >= 60)
+                .collect();
+            if auvs.is_empty() {
+                continue;
+            }
+            let held = Cause {
+                kind: "held among settled AUVs".into(),
+                text: format!("held among {} AUVs", 5 + step / 30),
+            };
+            let recovery = if step < 90 { "let through" } else { "none" };
+            stalls.record(step, &q, &auvs, held, recovery.into(), true);
+        }
+        assert!(examined >= 5);
+        let report = stalls.report(150, |_| false);
+        assert_eq!(report.events.len(), 1, "{:?}", report.events);
+        let e = &report.events[0];
+        assert_eq!(e.auvs, vec![0, 1]);
+        assert_eq!((e.since_s, e.ended_s), (0.0, None));
+        assert_eq!(e.cause, "held among 10 AUVs");
+        assert_eq!(e.recovery, "let through; then none");
+        assert_eq!(report.stalled, vec![true, true]);
     }
 
     #[test]

@@ -1,5 +1,5 @@
-//! The binding's free functions: the engine's neighbour search, what a vehicle can do, environment check and
-//! the safety filter's program, for the scenario layer and the tests.
+//! The binding's free functions: the engine's neighbour search, what a vehicle can do, environment check,
+//! the safety filter's program and the count of plans made, for the scenario layer and the tests.
 
 use crate::convert::{to_py, vectors};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
@@ -141,6 +141,13 @@ pub fn solve_program(
             "normals must have 2 or 3 columns, got {d}"
         ))),
     }
+}
+
+/// How many plans (guidance's grids and fields: first plans, replans, closures, checks) the engine has
+/// made in this process: the tests count them to hold a run to planning once.
+#[pyfunction]
+pub fn plans_made() -> u64 {
+    shoal_core::planning::plans_made()
 }
 
 /// The JSON Schema (text) of the engine's world and environment descriptions, as the engine reads them:

@@ -27,5 +27,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(functions::check_environment, m)?)?;
     m.add_function(wrap_pyfunction!(functions::solve_program, m)?)?;
     m.add_function(wrap_pyfunction!(functions::schema, m)?)?;
+    m.add_function(wrap_pyfunction!(functions::plans_made, m)?)?;
     Ok(())
 }

@@ -44,20 +44,36 @@ PROGRESS_CHUNKS = 200
 
 def check_reachable(scenario: Scenario) -> None:
     """Raises :class:`shoal.errors.Unreachable` if some start has no way to the target's safe area (or its
-    own goal's): with ``[guidance]``, the guidance's (the engine plans once for it); without, among obstacles that do not
-    move and with one target for all, a plan that keeps only the required clearance (see
+    own goal's): with ``[guidance]``, the guidance's: the simulation that will fly the run is made here, its
+    plans with it, and :func:`drive` flies that one (the engine plans once); without, among obstacles that
+    do not move and with one target for all, a plan that keeps only the required clearance (see
     :func:`unguided_plan`); in a current, see :func:`check_current`."""
     if scenario.guidance is None:
         plan = unguided_plan(scenario)
         if plan is not None and not plan["reachable"].all():
             raise Unreachable(scenario.name, plan, guided=False)
     elif scenario.formation is None:  # a formation's legs are planned, a leg without a way refused, when read
-        q, p = scenario.initial_state()
-        # With goals of their own, the plans of the run (one per goal region); else the target's.
-        plan = scenario.compiled.plan(q) if scenario.agents.goals is None else Simulation(scenario.compiled, q, p).guidance()
+        sim = Simulation(scenario.compiled, *scenario.initial_state())
+        plan = sim.guidance()  # the plans of the run: one per goal region with goals of their own
         if not plan["reachable"].all():
             raise Unreachable(scenario.name, plan)
+        _FRESH[id(scenario)] = (weakref.ref(scenario), sim)
+        weakref.finalize(scenario, _FRESH.pop, id(scenario), None)
     check_current(scenario)
+
+
+#: The simulations :func:`check_reachable` made, not yet flown, for each scenario alive (by id, with a weak
+#: reference to it): :func:`drive` flies the one made for its scenario instead of planning again.
+_FRESH: dict[int, tuple[weakref.ref, Simulation]] = {}
+
+
+def fresh_simulation(scenario: Scenario) -> Simulation:
+    """The simulation of ``scenario`` at its start: the one :func:`check_reachable` made (taken, so it is
+    flown once), or a new one."""
+    known = _FRESH.pop(id(scenario), None)
+    if known is not None and known[0]() is scenario:
+        return known[1]
+    return Simulation(scenario.compiled, *scenario.initial_state())
 
 
 def check_current(scenario: Scenario) -> dict[str, Any] | None:
@@ -68,7 +84,7 @@ def check_current(scenario: Scenario) -> dict[str, Any] | None:
     current."""
     if scenario.current is None or scenario.vehicle_limits[1] is None:
         return None
-    headway = scenario.compiled.headway(scenario.initial_state()[0])
+    headway = _once(_HEADWAY, scenario, lambda: scenario.compiled.headway(scenario.initial_state()[0]))
     if np.any(headway["no_way"]):
         raise AgainstTheCurrent(scenario.name, headway)
     made_good, time = np.asarray(headway["made_good_m_s"]), np.asarray(headway["time_s"])
@@ -97,20 +113,26 @@ CONFIRM_CELLS = 4 * 10**6
 PROBE_COARSE = 8.0
 
 
-#: :func:`unguided_plan`'s answer for each scenario alive (by id, with a weak reference to it), as it never
-#: changes once validated.
+#: :func:`unguided_plan`'s and the current's headway (:func:`check_current`) for each scenario alive (by id,
+#: with a weak reference to it), as they never change once it is validated.
 _UNGUIDED: dict[int, tuple[weakref.ref, dict[str, Any] | None]] = {}
+_HEADWAY: dict[int, tuple[weakref.ref, dict[str, Any]]] = {}
+
+
+def _once(cache: dict[int, tuple[weakref.ref, Any]], scenario: Scenario, make: Callable[[], Any]) -> Any:
+    """``make()`` for ``scenario``, made once while it lives (the same answer, found again for nothing)."""
+    known = cache.get(id(scenario))
+    if known is not None and known[0]() is scenario:
+        return known[1]
+    value = make()
+    cache[id(scenario)] = (weakref.ref(scenario), value)
+    weakref.finalize(scenario, cache.pop, id(scenario), None)
+    return value
 
 
 def unguided_plan(scenario: Scenario) -> dict[str, Any] | None:
-    """:func:`plan_unguided`, made once per scenario (the same answer, found again for nothing)."""
-    known = _UNGUIDED.get(id(scenario))
-    if known is not None and known[0]() is scenario:
-        return known[1]
-    plan = plan_unguided(scenario)
-    _UNGUIDED[id(scenario)] = (weakref.ref(scenario), plan)
-    weakref.finalize(scenario, _UNGUIDED.pop, id(scenario), None)
-    return plan
+    """:func:`plan_unguided`, made once per scenario."""
+    return _once(_UNGUIDED, scenario, lambda: plan_unguided(scenario))
 
 
 def plan_unguided(scenario: Scenario) -> dict[str, Any] | None:
@@ -194,8 +216,7 @@ def drive(
                                      or not 1 <= record_every <= MAX_STEPS):
         raise ScenarioError(scenario.name, "record_every", record_every, f"must be a whole number from 1 to {MAX_STEPS:,} (steps)")
     write = sink.write if hasattr(sink, "write") else sink
-    q, p = scenario.initial_state()
-    sim = Simulation(scenario.compiled, q, p)
+    sim = fresh_simulation(scenario)
     plan = sim.guidance()
     if plan is not None and not plan["reachable"].all():
         raise Unreachable(scenario.name, plan)

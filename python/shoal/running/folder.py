@@ -302,7 +302,8 @@ def diverged_metrics(metrics: dict[str, Any], divergence: dict[str, Any]) -> dic
     step = int(divergence["step"])
     dt = metrics["duration_s"] / metrics["steps"] if metrics["steps"] else 0.0
     return metrics | {
-        "steps": step - 1, "duration_s": (step - 1) * dt, "all_arrived": False, "success": False,
+        "steps": step - 1, "duration_s": (step - 1) * dt, "all_arrived": False, "all_in_at_end": False,
+        "success": False,
         "outcome": "diverged",
         "diverged": {"auv": int(divergence["auv"]), "step": step, "t_s": float(divergence["t"]),
                      "quantity": divergence["quantity"], "value": divergence["value"], "cause": divergence["cause"]},

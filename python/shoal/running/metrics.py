@@ -70,7 +70,7 @@ def safety_summary(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def stall_summary(raw: dict[str, Any], arrived: list[bool]) -> dict[str, Any]:
+def stall_summary(raw: dict[str, Any], inside: list[bool]) -> dict[str, Any]:
     """The stalls of a run (see :func:`summarize`) from the engine's watch (docs/planning.md, "Stalls")."""
     report = raw.get("stall", {"stalled": [], "events": []})
     events = [{
@@ -81,17 +81,18 @@ def stall_summary(raw: dict[str, Any], arrived: list[bool]) -> dict[str, Any]:
         "cause": e["cause"],
         "recovery": e["recovery"],
     } for e in report["events"]]
-    stalled = [i for i, s in enumerate(report["stalled"]) if s and not arrived[i]]
+    stalled = [i for i, s in enumerate(report["stalled"]) if s and not inside[i]]
     return {"stalled": stalled, "stall_events": events}
 
 
 def outcome_of(metrics: dict[str, Any]) -> str:
-    """What a run came to, in one word: ``success`` (every AUV arrived, no collision), ``collision``,
-    ``stalled`` (AUVs that had not arrived made no progress over the stall window at the end), or
-    ``unfinished`` (the run ended with AUVs still on their way)."""
+    """What a run came to, in one word: ``success`` (every AUV in its safe area at the end, no collision),
+    ``collision``, ``stalled`` (AUVs out of their safe areas made no progress over the stall window at the
+    end, whether or not they had arrived before), or ``unfinished`` (the run ended with AUVs still on
+    their way)."""
     if metrics["collisions"]:
         return "collision"
-    if metrics["all_arrived"]:
+    if metrics["all_in_at_end"]:
         return "success"
     return "stalled" if metrics["stalled"] else "unfinished"
 
@@ -112,7 +113,10 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     """Metrics of a run. Distances in m, times in s; ``None`` where a value does not exist
     (an AUV that never arrived, a run without obstacles or without any pair of AUVs within range).
 
-    - ``all_arrived``, ``arrived``: whether / how many AUVs entered the safe area.
+    - ``all_arrived``, ``arrived``: whether / how many AUVs entered the safe area (at some time).
+    - ``all_in_at_end``, ``in_at_end``: whether / how many AUVs are in the safe area at the end of the run;
+      ``pushed_out``: the AUVs (from 0) that had arrived and are out of it at the end (pushed out by AUVs
+      passing or making room, or by the formation). A run succeeds only with every AUV in at the end.
     - ``arrival_time_s`` (N,): first time each AUV was within the safe radius of the target.
     - ``min_clearance_m``: smallest distance from any AUV to any obstacle surface (negative: inside),
       with ``min_clearance_auv``, ``min_clearance_obstacle`` and ``min_clearance_time_s``;
@@ -143,11 +147,11 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
       an AUV closer to an obstacle surface than the required clearance (``collisions_with_obstacles``),
       each counted when it starts; ``collision_events``, the first 100 with who (``auvs`` or ``auv`` and
       ``obstacle``), when (``t_s``), where (``position_m``) and how close; ``safe``: no collision;
-      ``success``: every AUV arrived and the run was safe. With the safety filter, ``filter``: the
+      ``success``: every AUV in its safe area at the end (so none stalled) and the run was safe. With the safety filter, ``filter``: the
       AUV-steps at which it changed the control (``adjusted_steps``) and at which its program could not
       hold every constraint (``neighbours_relaxed_steps``, ``all_relaxed_steps``).
     - ``outcome``: ``success``, ``collision``, ``stalled`` or ``unfinished`` (:func:`outcome_of`);
-      ``stalled``: the AUVs (from 0) stalled at the end, not arrived; ``stall_events``: every stall the
+      ``stalled``: the AUVs (from 0) stalled at the end, out of their safe areas; ``stall_events``: every stall the
       run had (docs/planning.md, "Stalls"): its ``auvs``, ``position_m`` (their centroid), ``since_s``,
       ``ended_s`` (None: it lasted to the end), likely ``cause`` and the ``recovery`` tried.
     - swarm quality (SwarmLab, Soria et al. 2020), over the recorded frames: ``mean_order`` and
@@ -165,6 +169,7 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
     components = raw["series"]["components"]
     deviation = raw["series"]["deviation_energy_m2"]
     arrived = sum(a is not None for a in arrival)
+    inside = [bool(x) for x in agents["in_at_end"]]
     safety = safety_summary(scenario, raw)
     escape = {}
     if "escape" in raw:
@@ -184,7 +189,7 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         acoustic[key + "_total"] = int(np.sum(counts))
     navigation = navigation_summary(raw["navigation"]) if "navigation" in raw else {}
     formation = formation_summary(raw["formation"]) if "formation" in raw else {}
-    stalls = stall_summary(raw, [a is not None for a in arrival])
+    stalls = stall_summary(raw, inside)
     out = {
         "scenario": scenario.name,
         "n_agents": len(arrival),
@@ -193,6 +198,9 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         "all_arrived": arrived == len(arrival),
         "arrived": arrived,
         "arrival_time_s": arrival,
+        "all_in_at_end": all(inside),
+        "in_at_end": sum(inside),
+        "pushed_out": [i for i, (a, x) in enumerate(zip(arrival, inside)) if a is not None and not x],
         "last_arrival_s": max(arrival) if arrived == len(arrival) else None,
         "min_clearance_m": _finite(clearance[worst]) if has_obstacles else None,
         "min_clearance_auv": worst,
@@ -219,7 +227,7 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         **formation,
         **safety,
         "safe": safety["collisions"] == 0,
-        "success": arrived == len(arrival) and safety["collisions"] == 0,
+        "success": all(inside) and safety["collisions"] == 0,
         **stalls,
         **quality_summary(raw),
     }
@@ -311,6 +319,7 @@ def unflown(scenario: Scenario, plan: dict[str, Any] | None) -> dict[str, Any]:
     n = scenario.n_agents
     return {
         "scenario": scenario.name, "n_agents": n, "duration_s": 0.0, "steps": 0, "all_arrived": False, "arrived": 0,
+        "all_in_at_end": False, "in_at_end": 0, "pushed_out": [],
         "arrival_time_s": [None] * n, "last_arrival_s": None, "path_length_m": [0.0] * n,
         "control_effort_m2_s3": [0.0] * n, **(guidance_summary(plan) if plan is not None else {"reachable": False}),
         "outcome": "unreachable",

@@ -248,7 +248,7 @@ def replay_data(run: Any, *, max_frames: int = MAX_FRAMES, sample_budget: int = 
         "planned_path": None if (path := planned_path(run)) is None else [_rounded(p, 3) for p in path],
         "series": {"t": _rounded(st, 6), **{k: _rounded(val, 5) for k, val in reduced.items()}},
         "metrics": {k: metrics.get(k) for k in (
-            "all_arrived", "arrived", "n_agents", "last_arrival_s", "min_clearance_m", "min_clearance_auv",
+            "all_arrived", "arrived", "all_in_at_end", "in_at_end", "n_agents", "last_arrival_s", "min_clearance_m", "min_clearance_auv",
             "min_clearance_obstacle", "min_clearance_time_s", "min_separation_m", "min_separation_pair",
             "min_separation_time_s", "duration_s", "collisions", "required_separation_m", "required_clearance_m",
             "success", "mean_order", "min_connectivity", "navigation_error_mean_m", "navigation_error_max_m")}

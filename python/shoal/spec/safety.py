@@ -4,7 +4,7 @@ Each AUV has a size, its hull radius (``[vehicle] hull_radius``, m). A run is sa
 centres come closer than ``separation`` (default: twice the hull radius, so the hulls never touch) and
 no AUV's centre comes closer to an obstacle's surface than ``clearance`` (default: the hull radius).
 Both are measured at every step, with or without ``[safety]``: ``metrics.json`` counts the collisions
-(who, where, when) and a run succeeds only if every AUV arrived and there was none.
+(who, where, when) and a run succeeds only if every AUV is in its safe area at the end and there was none.
 
 ``[safety.filter]`` turns on the safety filter: each AUV's commanded acceleration is replaced by the
 closest one that satisfies a control barrier function for every neighbour and obstacle and the

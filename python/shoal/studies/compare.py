@@ -37,7 +37,7 @@ if TYPE_CHECKING:
 
 #: Columns of ``table.csv`` taken from the run's metrics (see shoal.studies.table.METRIC_COLUMNS for units).
 TABLE_METRICS = [
-    "n_agents", "arrived", "all_arrived", "collisions", "last_arrival_s", "mean_arrival_s", "min_clearance_m",
+    "n_agents", "arrived", "all_arrived", "in_at_end", "all_in_at_end", "collisions", "last_arrival_s", "mean_arrival_s", "min_clearance_m",
     "min_separation_m", "max_components", "mean_path_length_m", "total_control_effort_m2_s3",
 ]
 

@@ -18,6 +18,8 @@ METRIC_COLUMNS: list[tuple[str, str, str | None]] = [
     ("stalled_auvs", "int", None),
     ("all_arrived", "bool", None),
     ("arrived", "int", None),
+    ("all_in_at_end", "bool", None),
+    ("in_at_end", "int", None),
     ("last_arrival_s", "float", "s"),
     ("mean_arrival_s", "float", "s"),
     ("min_clearance_m", "float", "m"),

@@ -20,8 +20,8 @@
 //!
 //! **Room for those still coming.** With goals of their own, an AUV that has arrived steps aside, by one
 //! lattice spacing across the other's way, while it is in the way of a neighbour that has not arrived
-//! and is slower than [`YIELD_SPEED`]: ahead of it and nearer than [`IN_THE_WAY`] to its straight line to
-//! its goal. It goes back to its goal once it is in no one's way; until it is back in its goal's safe
+//! and is slower than [`YIELD_SPEED`]: ahead of it and nearer than [`IN_THE_WAY`] to the straight
+//! segment from it to its goal (not to the line on beyond its goal). It goes back to its goal once it is in no one's way; until it is back in its goal's safe
 //! area it still makes room, so it holds about [`IN_THE_WAY`] off the other's line rather than swinging
 //! back into it.
 
@@ -531,7 +531,8 @@ impl<const D: usize> Guidance<D> {
 /// Where AUV i, arrived at its own goal (or `aside`, making room since), steps to make room (m): one
 /// lattice spacing (the neighbour's distance, at least [`IN_THE_WAY`]) across the way of the nearest
 /// neighbour that has not arrived, is slower than [`YIELD_SPEED`] and whose way it is in (ahead of it,
-/// nearer than [`IN_THE_WAY`] to its straight line to its goal); None if it is in no waiting one's way.
+/// nearer than [`IN_THE_WAY`] to the straight segment from it to its goal); None if it is in no waiting
+/// one's way.
 fn make_room<const D: usize>(
     i: usize,
     q: &[Vector<D>],
@@ -555,8 +556,15 @@ fn make_room<const D: usize>(
             if length * length <= near_home || p[j].norm() >= YIELD_SPEED {
                 return false;
             }
+            // Nearer than IN_THE_WAY to its way: the segment to its goal, not the line on beyond it
+            // (beyond the goal, on the line, the one waiting held another there for good: seed 12011).
             let ahead = to_goal.dot(to_me) / length;
-            ahead > 0.0 && to_me.norm_squared() - ahead * ahead < IN_THE_WAY * IN_THE_WAY
+            let off = if ahead < length {
+                to_me.norm_squared() - ahead * ahead
+            } else {
+                (q[i] - homes[j]).norm_squared()
+            };
+            ahead > 0.0 && off < IN_THE_WAY * IN_THE_WAY
         })
         .min_by(|&a, &b| (q[a] - q[i]).norm().total_cmp(&(q[b] - q[i]).norm()))?;
     let way = homes[waiting] - q[waiting];
@@ -646,6 +654,22 @@ mod tests {
         p[1] = Vector([0.0, 1.0]);
         let lists = Neighbours::brute_force(&q, 8.4);
         assert_eq!(make_room(0, &q, &p, &homes, 9.0, false, &lists), None);
+    }
+
+    /// On the waiting one's line but beyond its goal (by more than [`IN_THE_WAY`]), an AUV that has
+    /// arrived is in no one's way: the one waiting stops at its goal short of it. (Taking the line on
+    /// beyond the goal, four AUVs of users' world seed 12011, each a few metres beyond another's goal,
+    /// made room for each other to the end of the run, 3.3–5.1 m out of their own safe areas.)
+    #[test]
+    fn an_auv_beyond_the_waiting_ones_goal_is_not_in_its_way() {
+        let (mut q, p, mut homes) = pressed(0.0);
+        homes[1] = Vector([0.0, 4.0]);
+        for (y, in_the_way) in [(3.0, true), (8.0, true), (9.5, false), (12.0, false)] {
+            (q[0], homes[0]) = (Vector([1.0, y]), Vector([1.0, y]));
+            let lists = Neighbours::brute_force(&q, 20.0);
+            let room = make_room(0, &q, &p, &homes, 9.0, false, &lists);
+            assert_eq!(room.is_some(), in_the_way, "at {y} m along its way");
+        }
     }
 
     /// Stepped aside out of its goal's safe area, it goes on making room (instead of swinging back

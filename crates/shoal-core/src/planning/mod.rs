@@ -30,7 +30,7 @@ pub use assign::{assign, MAX_ASSIGNED};
 pub use flyable::Flyability;
 pub use guidance::{centre_start, Guidance, Setting};
 pub use passage::{narrowest, passage_at, Passage};
-pub use plan::{length, region, NoWay, Plan};
+pub use plan::{length, plans_made, region, NoWay, Plan};
 pub use reachable::surely_reachable;
 pub use report::PlanReport;
 pub use spec::{

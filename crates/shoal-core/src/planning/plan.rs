@@ -91,6 +91,15 @@ pub fn region<const D: usize>(
     (lo - pad, hi + pad)
 }
 
+/// How many plans (classified grids, with or without their fields) this process has made: what a
+/// caller counts to know that work is shared, not done again ([`plans_made`]).
+static PLANS_MADE: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// The plans this process has made so far (every first plan, replan and closure; see [`PLANS_MADE`]).
+pub fn plans_made() -> u64 {
+    PLANS_MADE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 impl<const D: usize> Plan<D> {
     /// Plans over [lo, hi] (m) among the obstacles where they are, for the target (m) and safe radius (m);
     /// with `law`, only through cells where the law can fly.
@@ -146,6 +155,7 @@ impl<const D: usize> Plan<D> {
         (previous, closures): (&[bool], &[(Vector<D>, f64)]),
     ) -> Self {
         let clock = std::time::Instant::now();
+        PLANS_MADE.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         grid.classify(obstacles, clearance);
         for &(centre, radius) in closures {
             grid.close(centre, radius);

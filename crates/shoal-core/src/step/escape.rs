@@ -8,7 +8,7 @@
 use super::{Percepts, Work};
 use crate::metrics::Metrics;
 use crate::planning::{narrowest, Guidance, Passage};
-use crate::stall::Stalls;
+use crate::stall::{Cause, Stalls};
 use crate::state::State;
 use crate::vector::Vector;
 use crate::world::World;
@@ -78,7 +78,7 @@ fn diagnose<const D: usize>(
     w: &World<D>,
     s: &mut State<D>,
     auvs: &[usize],
-) -> (String, String, bool) {
+) -> (Cause, String, bool) {
     let to_go = |i: usize| {
         s.guidance
             .as_ref()
@@ -95,11 +95,12 @@ fn diagnose<const D: usize>(
         None => Some(vec![s.q[lead], s.goals[lead]]),
     };
     let Some(way) = way.filter(|w| w.len() > 1) else {
-        return (
-            "where its plan has no way (nearer to an obstacle than the planning clearance)".into(),
-            "none".into(),
-            false,
-        );
+        let text = "where its plan has no way (nearer to an obstacle than the planning clearance)";
+        let cause = Cause {
+            kind: "no way".into(),
+            text: text.into(),
+        };
+        return (cause, "none".into(), false);
     };
     let passage = narrowest(&s.obstacles, &way, AHEAD).filter(|p| p.sides != (None, None));
     let home = s.goals[lead];
@@ -121,7 +122,14 @@ fn diagnose<const D: usize>(
                 && ((s.q[j] - s.goals[j]).norm() <= w.safe_radius || aside.is_some_and(|a| a[j]))
         })
         .count();
-    let cause = match &passage {
+    // What holds it, without the counts and widths, which change from one examination to the next.
+    let kind = match &passage {
+        Some(p) if !(near_goal && arrived_there > 0) => format!("passage {:?}", p.sides),
+        _ if near_goal && arrived_there > 0 => "no room".into(),
+        _ if settled_round > 0 => "held among settled AUVs".into(),
+        _ => "held by the other AUVs".into(),
+    };
+    let text = match &passage {
         Some(p) if !(near_goal && arrived_there > 0) => match p.describe() {
             Some(d) if p.sides.1.is_some() => format!("in front of {d}"),
             Some(d) => format!("against {d}"),
@@ -177,7 +185,7 @@ fn diagnose<const D: usize>(
         ),
         (Some(g), Some(p)) => close(g, &s.obstacles, (&s.q, &s.p), auvs, lead, p),
     };
-    (cause, recovery, recovered)
+    (Cause { kind, text }, recovery, recovered)
 }
 
 /// Plans the lead's region again with the passage `p` closed, if the stalled `auvs` then still have a

@@ -806,6 +806,9 @@
       parts.push(m.all_arrived ? "all arrived" + (Number.isFinite(m.last_arrival_s) ? ", the last at " + fmt(m.last_arrival_s, 1) + " s" : "")
         : m.arrived + " of " + (m.n_agents || nAll) + " arrived");
     }
+    if (Number.isFinite(m.in_at_end) && m.all_in_at_end === false && m.arrived > m.in_at_end) {
+      parts.push("only " + m.in_at_end + " of " + (m.n_agents || nAll) + " in at the end");
+    }
     if (Number.isFinite(m.min_clearance_m)) {
       parts.push("min clearance " + fmt(m.min_clearance_m, 2) + " m (AUV " + m.min_clearance_auv + ", obstacle " +
         m.min_clearance_obstacle + ", t = " + fmt(m.min_clearance_time_s, 2) + " s)");

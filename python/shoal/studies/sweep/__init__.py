@@ -29,7 +29,7 @@ repetitions::
     key = "method"                   # the control law: a method of shoal.methods (methods.toml)
     values = ["exponential", "khatib"]
 
-    [success]                        # what a successful run is: every AUV arrived and
+    [success]                        # what a successful run is: every AUV in at the end and
     min_clearance_m = 0.0            # the closest approach to an obstacle surface > this (m)
     min_separation_m = 0.0           # the closest approach of two AUVs > this (m)
 

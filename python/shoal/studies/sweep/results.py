@@ -103,10 +103,12 @@ def read_table(out: str | Path, sweep: Sweep) -> pd.DataFrame:
 
 
 def success_column(frame: pd.DataFrame, success: Success) -> pd.Series:
-    """A run succeeds if it completed, every AUV arrived, no collision happened (closer than the
+    """A run succeeds if it completed, every AUV was in its safe area at the end, no collision happened (closer than the
     scenario's required separation or clearance), and it kept the sweep's own clearance and separation."""
     ok = frame["status"] == "ok"
-    arrived = frame["all_arrived"].fillna(False).astype(bool)
+    # Rows written before `all_in_at_end` was measured have only `all_arrived` (every AUV came in once).
+    inside = frame["all_in_at_end"]
+    arrived = inside.where(inside.notna(), frame["all_arrived"]).fillna(False).astype(bool)
     safe = frame["collisions"].fillna(1) == 0
     clearance = frame["min_clearance_m"]
     separation = frame["min_separation_m"]
