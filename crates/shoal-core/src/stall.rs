@@ -8,8 +8,9 @@
 //! elsewhere); found held by another cause, its AUVs leave their event for a new one (from the same
 //! `since_s`), and the old one ends; found held as before, the event stays one, its description (how many
 //! AUVs hold it, which stall with it) brought up to date and a new recovery added to those tried. Only a
-//! stall's first diagnosis closes a passage ([`Stalls::examined_before`]). What could not be recovered is in the run's report; an AUV
-//! that is in at the end of the run is not stalled there, even if it came in after the last check.
+//! stall's first diagnosis closes a passage ([`Stalls::examined_before`]). What could not be recovered
+//! is in the run's report; an AUV that is in at the end of the run is not stalled there, even if it came
+//! in after the last check.
 //!
 //! Progress is measured along the AUV's way: the fall of the field's T between two checks under the
 //! plan in force (with guidance), else of the straight distance to its goal. The checks run once a

@@ -21,9 +21,9 @@
 //! **Room for those still coming.** With goals of their own, an AUV that has arrived steps aside, by one
 //! lattice spacing across the other's way, while it is in the way of a neighbour that has not arrived
 //! and is slower than [`YIELD_SPEED`]: ahead of it and nearer than [`IN_THE_WAY`] to the straight
-//! segment from it to its goal (not to the line on beyond its goal). It goes back to its goal once it is in no one's way; until it is back in its goal's safe
-//! area it still makes room, so it holds about [`IN_THE_WAY`] off the other's line rather than swinging
-//! back into it.
+//! segment from it to its goal (not to the line on beyond its goal). It goes back to its goal once it is
+//! in no one's way; until it is back in its goal's safe area it still makes room, so it holds about
+//! [`IN_THE_WAY`] off the other's line rather than swinging back into it.
 
 use super::flyable::Flyability;
 use super::grid::FREE;
