@@ -48,7 +48,6 @@ def test_the_run_summary_names_the_stall(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "runs"), "--no-figures"]) == 0
     out = capsys.readouterr().out
     assert "stalled" in out and "obstacle" in out
-    assert "in at end" in out and "0/3" in out
     metrics = json.loads((tmp_path / "runs" / "wall-trap" / "metrics.json").read_text(encoding="utf-8"))
     assert metrics["outcome"] == "stalled" and metrics["stalled"] == [0, 1, 2]
     assert metrics["in_at_end"] == 0 and not metrics["all_in_at_end"]
@@ -210,12 +209,20 @@ def test_a_lasting_stall_is_one_event_though_its_description_changes():
 def test_an_auv_pushed_out_of_its_safe_area_at_the_end_is_no_success():
     """An AUV arrives at 46 s; a disc then comes to rest on the target and pushes it out, 13 m off, to the
     end of the run. It arrived once, but is not in at the end: the run is no success, its outcome says it
-    stalled, and `pushed_out` names it."""
+    stalled, `pushed_out` names it, and the summary says both figures."""
+    from rich.console import Console
+
+    from shoal.cli.run import summary_table
+
     data = {"name": "pushed", "target": {"position": [60.0, 0.0], "safe_radius": 3.0},
             "agents": {"positions": [[0.0, 0.0]]},
             "obstacles": [{"centre": [60.0, 40.0], "radius": 4.0, "waypoints": [[60.0, 60.0, 40.0], [80.0, 60.0, 0.0]]}],
             "integrator": {"duration": 150.0, "record_every": 100}}
-    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    run = shoal.simulate(shoal.Scenario.from_dict(data))
+    console = Console(width=200, record=True)
+    console.print(summary_table([run]))
+    assert "1/1, 0 in at end" in console.export_text()  # the summary says both
+    m = run.metrics
     assert m["all_arrived"] and m["arrived"] == 1 and m["arrival_time_s"][0] < 60.0
     assert not m["all_in_at_end"] and m["in_at_end"] == 0 and m["pushed_out"] == [0]
     assert m["collisions"] == 0 and not m["success"]

@@ -26,10 +26,10 @@ def summary_table(runs: list[Run]) -> Table:
 
     table = Table(title="Shoal runs")
     table.add_column("scenario", no_wrap=True)
-    for column in ("outcome", "AUVs", "arrived", "in at end", "collisions", "last in (s)", "clearance (m)", "separation (m)"):
-        table.add_column(column, justify="right", max_width=11)
-    table.caption = ("arrived: AUVs that came into their safe area; in at end: in it when the run ended (a run "
-                     "succeeds only with every AUV in then); collisions: AUVs closer than the required separation, or to an obstacle than the required "
+    for column in ("outcome", "AUVs", "arrived", "collisions", "last in (s)", "clearance (m)", "separation (m)"):
+        table.add_column(column, justify="right", max_width=None if column == "arrived" else 11)
+    table.caption = ("arrived: AUVs that came into their safe area, and how many are in it at the end where fewer "
+                     "are (a run succeeds only with every AUV in then); collisions: AUVs closer than the required separation, or to an obstacle than the required "
                      "clearance; clearance, separation: minima over the run")
     drifting = any("navigation_error_mean_m" in run.metrics for run in runs)
     if drifting:
@@ -40,15 +40,15 @@ def summary_table(runs: list[Run]) -> Table:
         if "diverged" in m:  # no measure of a diverged run is shown as if it meant something
             d = m["diverged"]
             table.add_row(Text(run.name), Text("diverged", style="bold red"), str(m["n_agents"]),
-                          Text(f"at step {d['step']} (AUV {d['auv']})", style="bold red"), "—", "—", "—", "—", "—")
+                          Text(f"at step {d['step']} (AUV {d['auv']})", style="bold red"), "—", "—", "—", "—")
             continue
         outcome = m.get("outcome", "")
         table.add_row(
             Text(run.name),
             Text(outcome, style="green" if outcome == "success" else "bold red"),
             str(m["n_agents"]),
-            f"{m['arrived']}/{m['n_agents']}",
-            f"{m['in_at_end']}/{m['n_agents']}" if m.get("all_in_at_end") else f"[red]{m.get('in_at_end', '—')}/{m['n_agents']}[/red]",
+            f"{m['arrived']}/{m['n_agents']}" + ("" if m.get("in_at_end", m["arrived"]) == m["arrived"]
+                                                  else f", [red]{m['in_at_end']} in at end[/red]"),
             f"[red]{m['collisions']}[/red]" if m["collisions"] else "0",
             fmt(m["last_arrival_s"]),
             fmt(m["min_clearance_m"]),
