@@ -29,8 +29,9 @@ def summary_table(runs: list[Run]) -> Table:
     for column in ("outcome", "AUVs", "arrived", "collisions", "last in (s)", "clearance (m)", "separation (m)"):
         table.add_column(column, justify="right", max_width=None if column == "arrived" else 11)
     table.caption = ("arrived: AUVs that came into their safe area, and how many are in it at the end where fewer "
-                     "are (a run succeeds only with every AUV in then); collisions: AUVs closer than the required separation, or to an obstacle than the required "
-                     "clearance; clearance, separation: minima over the run")
+                     "are (a run succeeds only with every AUV in then); collisions: AUVs closer than the required "
+                     "separation, or to an obstacle than the required clearance; clearance, separation: minima "
+                     "over the run")
     drifting = any("navigation_error_mean_m" in run.metrics for run in runs)
     if drifting:
         table.add_column("nav. error (m)", justify="right", max_width=11)

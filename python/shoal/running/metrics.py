@@ -147,13 +147,15 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
       an AUV closer to an obstacle surface than the required clearance (``collisions_with_obstacles``),
       each counted when it starts; ``collision_events``, the first 100 with who (``auvs`` or ``auv`` and
       ``obstacle``), when (``t_s``), where (``position_m``) and how close; ``safe``: no collision;
-      ``success``: every AUV in its safe area at the end (so none stalled) and the run was safe. With the safety filter, ``filter``: the
-      AUV-steps at which it changed the control (``adjusted_steps``) and at which its program could not
-      hold every constraint (``neighbours_relaxed_steps``, ``all_relaxed_steps``).
+      ``success``: every AUV in its safe area at the end (so none stalled) and the run was safe. With the
+      safety filter, ``filter``: the AUV-steps at which it changed the control (``adjusted_steps``) and at
+      which its program could not hold every constraint (``neighbours_relaxed_steps``,
+      ``all_relaxed_steps``).
     - ``outcome``: ``success``, ``collision``, ``stalled`` or ``unfinished`` (:func:`outcome_of`);
-      ``stalled``: the AUVs (from 0) stalled at the end, out of their safe areas; ``stall_events``: every stall the
-      run had (docs/planning.md, "Stalls"): its ``auvs``, ``position_m`` (their centroid), ``since_s``,
-      ``ended_s`` (None: it lasted to the end), likely ``cause`` and the ``recovery`` tried.
+      ``stalled``: the AUVs (from 0) stalled at the end, out of their safe areas; ``stall_events``: every
+      stall the run had (docs/planning.md, "Stalls"): its ``auvs``, ``position_m`` (their centroid when
+      last examined), ``since_s``, ``ended_s`` (None: it lasted to the end), likely ``cause`` (as last
+      examined) and the ``recovery`` tried (each new one after "; then ").
     - swarm quality (SwarmLab, Soria et al. 2020), over the recorded frames: ``mean_order`` and
       ``final_order`` (the mean cosine of neighbours' velocities), ``max_close_pair_fraction`` (the
       fraction of all pairs closer than the required separation), ``min_connectivity`` and
