@@ -27,9 +27,11 @@ def summary_table(runs: list[Run]) -> Table:
     table = Table(title="Shoal runs")
     table.add_column("scenario", no_wrap=True)
     for column in ("outcome", "AUVs", "arrived", "collisions", "last in (s)", "clearance (m)", "separation (m)"):
-        table.add_column(column, justify="right", max_width=11)
-    table.caption = ("collisions: AUVs closer than the required separation, or to an obstacle than the required "
-                     "clearance; clearance, separation: minima over the run")
+        table.add_column(column, justify="right", max_width=None if column == "arrived" else 11)
+    table.caption = ("arrived: AUVs that came into their safe area, and how many are in it at the end where fewer "
+                     "are (a run succeeds only with every AUV in then); collisions: AUVs closer than the required "
+                     "separation, or to an obstacle than the required clearance; clearance, separation: minima "
+                     "over the run")
     drifting = any("navigation_error_mean_m" in run.metrics for run in runs)
     if drifting:
         table.add_column("nav. error (m)", justify="right", max_width=11)
@@ -46,7 +48,8 @@ def summary_table(runs: list[Run]) -> Table:
             Text(run.name),
             Text(outcome, style="green" if outcome == "success" else "bold red"),
             str(m["n_agents"]),
-            f"{m['arrived']}/{m['n_agents']}",
+            f"{m['arrived']}/{m['n_agents']}" + ("" if m.get("in_at_end", m["arrived"]) == m["arrived"]
+                                                  else f", [red]{m['in_at_end']} in at end[/red]"),
             f"[red]{m['collisions']}[/red]" if m["collisions"] else "0",
             fmt(m["last_arrival_s"]),
             fmt(m["min_clearance_m"]),
