@@ -2,7 +2,8 @@
 safety filter.
 
     python benchmarks/formation_trial.py [--seed 27] [--duration 1500] [--guidance]
-    python benchmarks/formation_trial.py --worlds 40 [--seed 0] [--vehicle remus100] [--kind strait]
+    python benchmarks/formation_trial.py --worlds 40 [--seed 0] [--vehicle remus100] [--kind strait] [--jobs 2]
+        [--only 3 7]
 
 Without ``--worlds``: `escort-wedge`'s world (the paper's six discs) with five shapes (line abreast, column,
 wedge, circle, grid) × 5 and 12 double integrators × the safety filter on and off, each with three
@@ -36,6 +37,7 @@ from __future__ import annotations
 import argparse
 import collections
 import itertools
+import multiprocessing
 
 import numpy as np
 
@@ -192,41 +194,58 @@ def succeeded(m: dict) -> bool:
             and (covered is None or covered >= 0.95))
 
 
+def fly(job: tuple[int, str, dict, dict, bool, bool]) -> tuple[int, str, bool, str, dict | None, str]:
+    """One world with or without the filter: (world, kind, safety, status, metrics, line to print)."""
+    w, kind, data, drawn, safety, without_guidance = job
+    d = dict(data)
+    if without_guidance:
+        d.pop("guidance")
+    if safety:
+        d["safety"] = {"filter": {}}
+    label = f"world {w} {drawn} {'filter' if safety else 'no filter'}"
+    try:
+        scenario = shoal.Scenario.from_dict(d)
+    except shoal.ScenarioError as e:
+        if "starts" in str(e) or "start" in e.key:  # a start drawn inside an obstacle: not a trial
+            return w, kind, safety, "skipped", None, ""
+        return w, kind, safety, "refused", None, f"{label}: refused: {e}"
+    m = shoal.simulate(scenario).metrics
+    if succeeded(m):
+        return w, kind, safety, "success", m, ""
+    cov = m.get("coverage_fraction")
+    events = []
+    for e in m["collision_events"][:3]:
+        who = f"AUVs {e['auvs']}" if e["kind"] == "auvs" else f"AUV {e['auv']} obstacle {e['obstacle']}"
+        events.append(f"{who} at {e['t_s']:.0f} s ({e['position_m'][0]:.0f}, {e['position_m'][1]:.0f})")
+    line = (f"{label}: {m['outcome']}, {m['collisions']} collisions {events}, finished {m['formation_finished']}"
+            f"{'' if cov is None else f', coverage {cov:.1%}'}, slot error RMS {m['slot_error_rms_m']:.1f} m, "
+            f"reshapes {[(round(t), s) for t, s in m['reshapes']][:4]}, "
+            f"stalls {[s['cause'] for s in m['stall_events']][:2]}")
+    return w, kind, safety, "failed", m, line
+
+
 def world_trial(args: argparse.Namespace) -> None:
     rng = np.random.default_rng(args.seed)
     kinds = [args.kind] if args.kind else list(KINDS)
-    counts: dict[tuple[str, bool], collections.Counter] = collections.defaultdict(collections.Counter)
+    jobs = []
     for w in range(args.worlds):
         kind = kinds[w % len(kinds)]
-        data, drawn = random_world(rng, kind, args.vehicle)
-        for safety in (False, True):
-            d = dict(data)
-            if args.without_guidance:
-                d.pop("guidance")
-            if safety:
-                d["safety"] = {"filter": {}}
-            label = f"world {w} {drawn} {'filter' if safety else 'no filter'}"
-            try:
-                scenario = shoal.Scenario.from_dict(d)
-            except shoal.ScenarioError as e:
-                if "starts" in str(e) or "start" in e.key:  # a start drawn inside an obstacle: not a trial
-                    counts[(kind, safety)]["skipped"] += 1
-                    continue
-                counts[(kind, safety)]["refused"] += 1
-                print(f"{label}: refused: {e}")
+        data, drawn = random_world(rng, kind, args.vehicle)  # drawn in turn, so a world is the same alone
+        if args.only is None or w in args.only:
+            jobs += [(w, kind, data, drawn, safety, args.without_guidance) for safety in (False, True)]
+    counts: dict[tuple[str, bool], collections.Counter] = collections.defaultdict(collections.Counter)
+    with multiprocessing.Pool(args.jobs) as pool:
+        for w, kind, safety, status, m, line in pool.imap_unordered(fly, jobs):
+            if line:
+                print(line, flush=True)
+            counts[(kind, safety)][status] += 1
+            if m is None:
                 continue
-            m = shoal.simulate(scenario).metrics
-            ok = succeeded(m)
-            counts[(kind, safety)]["success" if ok else "failed"] += 1
+            narrow = next(j[3]["narrow"] for j in jobs if j[0] == w)
             counts[(kind, safety)]["collided"] += m["collisions"] > 0
             counts[(kind, safety)]["stalled"] += m["outcome"] == "stalled"
             counts[(kind, safety)]["unfinished"] += not m["formation_finished"]
-            counts[(kind, safety)]["narrowed"] += any(s == drawn["narrow"] for _, s in m["reshapes"])
-            if not ok:
-                cov = m.get("coverage_fraction")
-                print(f"{label}: {m['outcome']}, {m['collisions']} collisions, finished {m['formation_finished']}"
-                      f"{'' if cov is None else f', coverage {cov:.1%}'}, slot error RMS {m['slot_error_rms_m']:.1f} m, "
-                      f"stalls {[s['cause'] for s in m['stall_events']][:2]}", flush=True)
+            counts[(kind, safety)]["narrowed"] += any(s == narrow for _, s in m["reshapes"])
     print("| kind | setting | worlds flown | success | collided | stalled | unfinished | took the narrow shape | refused "
           "| skipped |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -247,6 +266,8 @@ def main() -> None:
     parser.add_argument("--kind", choices=KINDS, default=None)
     parser.add_argument("--without-guidance", action="store_true", help="the random worlds flown without [guidance]")
     parser.add_argument("--vehicle", choices=("double_integrator", "remus100"), default="double_integrator")
+    parser.add_argument("--jobs", type=int, default=1, help="runs flown at once")
+    parser.add_argument("--only", type=int, nargs="+", default=None, help="fly only these worlds (of --worlds)")
     args = parser.parse_args()
     if args.worlds:
         args.seed = 0 if args.seed is None else args.seed

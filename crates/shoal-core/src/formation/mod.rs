@@ -297,6 +297,11 @@ pub struct Formation<const D: usize> {
     from: Vec<Vector<D>>,
     change: (f64, f64),
     blend: f64,
+    /// Past its last waypoint, the side a torpedo formation's holding circle turns to (+1 left, −1
+    /// right), chosen when it gets there.
+    holding: Option<f64>,
+    /// How fast (rad/s) the frame turns over the step ahead.
+    omega: f64,
 }
 
 impl<const D: usize> Formation<D> {
@@ -413,6 +418,8 @@ impl<const D: usize> Formation<D> {
             from: Vec::new(),
             change: (0.0, 0.0),
             blend: 1.0,
+            holding: None,
+            omega: 0.0,
             report: Report {
                 formed_time: f64::NAN,
                 tolerance: spec.tolerance(),
@@ -714,7 +721,11 @@ impl<const D: usize> Formation<D> {
                     v = v.max(t.reference_slowest);
                 }
                 let rate = turn_rate(v);
-                omega = (error / dt).clamp(-rate, rate);
+                omega = match law.torpedo {
+                    Some(_) => self.pursuit(law, v),
+                    None => error / dt,
+                }
+                .clamp(-rate, rate);
             }
             let to = w - self.reference;
             let d = to.norm();
@@ -732,14 +743,26 @@ impl<const D: usize> Formation<D> {
                 self.set_slot_velocities(origin_velocity, omega, velocity, spec.leader);
             }
         } else if self.flies_on {
-            // A torpedo cannot stop: past the last waypoint its formation flies on along the last
-            // heading at the cruising speed, where its AUVs keep their slots (rather than circling
-            // round slots at rest, into each other).
+            // A torpedo cannot stop: past the last waypoint its formation flies on, where its AUVs
+            // keep their slots (rather than circling round slots at rest, into each other): straight
+            // on at the cruising speed while the way ahead is clear for a holding circle's diameter,
+            // then round a holding circle its slots can follow, on the side clearer of obstacles.
             self.report.finished = true;
+            let (radius, mut v) = self.holding_circle(law, rho);
+            if self.holding.is_none()
+                && step % self.check_every(dt) == 0
+                && !self.clear_ahead(law, 2.0 * radius, rho, obstacles)
+            {
+                self.holding = Some(self.holding_side(radius, rho, obstacles));
+            }
+            match self.holding {
+                Some(side) => omega = side * (v / radius).min(turn_rate(v)),
+                None => v = v0,
+            }
             let mut velocity = Vector::ZERO;
-            (velocity.0[0], velocity.0[1]) = (v0 * self.yaw.cos(), v0 * self.yaw.sin());
+            (velocity.0[0], velocity.0[1]) = (v * self.yaw.cos(), v * self.yaw.sin());
             self.reference += velocity * dt;
-            self.set_slot_velocities(velocity, 0.0, velocity, spec.leader);
+            self.set_slot_velocities(velocity, omega, velocity, spec.leader);
         } else {
             self.report.finished = true;
             let v = if spec.leader.is_some() {
@@ -757,9 +780,99 @@ impl<const D: usize> Formation<D> {
             self.set_slot_velocities(v, omega, Vector::ZERO, spec.leader);
         }
         self.yaw = wrap(self.yaw + omega * dt);
+        self.omega = omega;
         self.turn = Turn::by(self.yaw);
         self.report.reference.extend_from_slice(&self.reference.0);
         Ok(changed)
+    }
+
+    /// A torpedo formation's frame turn (rad/s) with the reference at `v` (m/s): pure pursuit of the point L = R π/6 ahead on its way (R the
+    /// turn radius of the shape in force; two of the pieces its arcs are sampled in), ω = 2 v sin α / L,
+    /// α that point's bearing off the frame's heading. On an arc of radius R this turns the frame at
+    /// v/R, steadily, along the arc's tangent; turned toward each sampled piece of the arc in turn, it
+    /// would turn in bursts at its fastest and rest between, and the slots' speeds jump with it (a
+    /// REMUS's slot keeping rings at that period, its AUVs weaving into each other).
+    fn pursuit(&self, law: &FormationLaw<D>, v: f64) -> f64 {
+        let reach = law.turn_radius(&self.offsets) * std::f64::consts::PI / 6.0;
+        // Nearer the end than L: the last waypoint.
+        let aim = self
+            .along(false, reach, reach)
+            .last()
+            .map(|&(at, _)| at)
+            .or(self.waypoints.last().copied());
+        use std::f64::consts::FRAC_PI_2;
+        match aim.and_then(|at| heading_to(self.reference, at)) {
+            Some(bearing) if reach > 0.0 => {
+                2.0 * v * wrap(bearing - self.yaw).clamp(-FRAC_PI_2, FRAC_PI_2).sin() / reach
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// A torpedo formation's holding circle, its slots at most `rho` (m) from the reference point: its
+    /// radius R (m) and the reference's speed v (m/s) round it. Its outer slots move at the cruising
+    /// speed v₀ (v = v₀ R/(R + ρ)), the speed they flew the way at (and a REMUS's filter lets them fly
+    /// at: circled at v₀, the outer slots would ask more than its cruise governor allows and fall ever
+    /// further behind), the inner ones at v₀ (R − ρ)/(R + ρ), no slower than the speeds kept in hand
+    /// allow (R ≥ ρ (v₀ + lo)/(v₀ − lo)), and R no tighter than the turns of the way.
+    fn holding_circle(&self, law: &FormationLaw<D>, rho: f64) -> (f64, f64) {
+        let v0 = law.speed;
+        let lo = law.torpedo.as_ref().map_or(0.0, |t| law.in_hand(t).0);
+        let radius = law
+            .turn_radius(&self.offsets)
+            .max(law.turn_radius(&self.from))
+            .max(rho * (v0 + lo) / (v0 - lo).max(1e-9))
+            .max(1e-9);
+        (radius, v0 * radius / (radius + rho))
+    }
+
+    /// Whether the way straight ahead along the frame's heading is clear for `reach` (m): every point
+    /// on it, every half spacing, at least `rho` (m, the farthest slot) and the margin the narrow rule
+    /// keeps (half a spacing and the clearance) from every obstacle.
+    fn clear_ahead(
+        &self,
+        law: &FormationLaw<D>,
+        reach: f64,
+        rho: f64,
+        obstacles: &[Obstacle<D>],
+    ) -> bool {
+        let keep = rho + 0.5 * self.spacing + law.clearance;
+        let steps = (reach / (0.5 * self.spacing)).ceil() as usize;
+        (0..=steps).all(|k| {
+            let mut at = self.reference;
+            let d = reach * k as f64 / steps.max(1) as f64;
+            (at.0[0], at.0[1]) = (at.0[0] + d * self.turn.c, at.0[1] + d * self.turn.s);
+            obstacles.iter().all(|ob| ob.clearance(at) >= keep)
+        })
+    }
+
+    /// The side (+1 left, −1 right) of the holding circle of `radius` (m) tangent to the frame's heading
+    /// at the reference point whose slots, up to `rho` (m) off it, keep the more clearance (m) from
+    /// `obstacles`, sampled every π/18 round it.
+    fn holding_side(&self, radius: f64, rho: f64, obstacles: &[Obstacle<D>]) -> f64 {
+        let clearance = |side: f64| {
+            let mut centre = self.reference;
+            centre.0[0] -= side * radius * self.turn.s;
+            centre.0[1] += side * radius * self.turn.c;
+            (0..36)
+                .map(|k| {
+                    let phi = k as f64 * std::f64::consts::PI / 18.0;
+                    let mut at = centre;
+                    (at.0[0], at.0[1]) =
+                        (at.0[0] + radius * phi.cos(), at.0[1] + radius * phi.sin());
+                    obstacles
+                        .iter()
+                        .map(|ob| ob.clearance(at))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(f64::INFINITY, f64::min)
+                - rho
+        };
+        if clearance(-1.0) > clearance(1.0) {
+            -1.0
+        } else {
+            1.0
+        }
     }
 
     /// Steps between checks of the way's width: one second's.
@@ -932,7 +1045,7 @@ impl<const D: usize> Formation<D> {
         let catch_up = law.speed;
         let error = self.slots[i] - q[i];
         let mut wanted = match &law.torpedo {
-            Some(t) => line_of_sight(t, error, self.slot_velocity[i]),
+            Some(t) => line_of_sight(t, error, self.slot_velocity[i], self.omega),
             None => {
                 let pull = error * g.position;
                 let n = pull.norm();
@@ -1003,12 +1116,22 @@ fn line_of_sight<const D: usize>(
     t: &Torpedo,
     error: Vector<D>,
     slot_velocity: Vector<D>,
+    omega: f64,
 ) -> Vector<D> {
     let v = slot_velocity.norm();
     let (along, aim) = if v > 1e-9 {
         let ahead = slot_velocity * (1.0 / v);
         let along = error.dot(ahead);
-        (along, error - ahead * along + ahead * t.look_ahead)
+        // Along the chord to the point Δ ahead on the slot's way, which turns with the frame: off its
+        // tangent by half the turn made over Δ (aimed along the tangent, the AUV would keep Δ²/2r
+        // outside a slot turning on a circle of radius r).
+        let (s, c) = (0.5 * omega * t.look_ahead / v).sin_cos();
+        let mut chord = ahead;
+        (chord.0[0], chord.0[1]) = (
+            c * ahead.0[0] - s * ahead.0[1],
+            s * ahead.0[0] + c * ahead.0[1],
+        );
+        (along, error - ahead * along + chord * t.look_ahead)
     } else {
         (error.norm(), error)
     };
@@ -1024,7 +1147,7 @@ fn line_of_sight<const D: usize>(
 
 /// The velocity (m/s) a torpedo heading `heading` (rad) asks instead of `wanted`, under a law whose
 /// velocity gain is `k_v` (1/s): at `wanted`'s speed (no less than its slowest), turned from its heading toward
-/// `wanted`'s direction so that it turns at e_ψ/[`COURSE_TIME`], at most at `t.turn_rate`. Asked
+/// `wanted`'s direction so that it turns at e_ψ/[`HEADING_TIME`], at most at `t.turn_rate`. Asked
 /// straight, a velocity behind it would slow it through rest (a point mass's way round), where its
 /// fins no longer steer it, and one far off its course would wind its heading reference up past what
 /// its heading loop (time constant about 3 s) follows.
@@ -1039,7 +1162,7 @@ fn turned_toward<const D: usize>(
         return wanted;
     }
     let want = wanted.0[1].atan2(wanted.0[0]);
-    let rate = (wrap(want - heading) / COURSE_TIME).clamp(-t.turn_rate, t.turn_rate);
+    let rate = (wrap(want - heading) / HEADING_TIME).clamp(-t.turn_rate, t.turn_rate);
     // Under u = k_v (v − p) a velocity asked δ off the heading turns it at about k_v δ.
     let toward = heading + rate / k_v;
     let speed = w.max(t.slowest);
@@ -1048,9 +1171,15 @@ fn turned_toward<const D: usize>(
     out
 }
 
-/// The time (s) in which a torpedo's course is asked to close its error: twice its heading loop's
-/// (the REMUS's slowest heading poles are at −0.33 1/s, docs/vehicles.md).
+/// The time (s) the slot keeping's cross-track and along-track loops are reckoned on: twice the
+/// torpedo's heading loop's (the REMUS's slowest heading poles are at −0.33 1/s, docs/vehicles.md).
 const COURSE_TIME: f64 = 6.0;
+
+/// The time (s) in which a torpedo is asked to turn its heading onto the course it wants: its heading
+/// loop's slowest time constant (about 3 s). Asked more slowly, the turn adds a lag of its own inside
+/// the cross-track loop, which rings where the slots turn (6 s: 4 of 8 random worlds without a
+/// collision, `benchmarks/formation_trial.py --vehicle remus100 --worlds 8 --seed 11`; 3 s: 6 of 8).
+const HEADING_TIME: f64 = 3.0;
 
 /// `way` with each inner corner rounded by an arc of radius `radius` (m), or the largest that fits
 /// half of each leg beside it, sampled at most π/12 apart; in 3-D the arc's points are at the
