@@ -786,8 +786,9 @@ impl<const D: usize> Formation<D> {
         Ok(changed)
     }
 
-    /// A torpedo formation's frame turn (rad/s) with the reference at `v` (m/s): pure pursuit of the point L = R π/6 ahead on its way (R the
-    /// turn radius of the shape in force; two of the pieces its arcs are sampled in), ω = 2 v sin α / L,
+    /// A torpedo formation's frame turn (rad/s) with the reference at `v` (m/s): pure pursuit of the
+    /// point L = R π/6 ahead on its way (R the turn radius of the shape in force; two of the pieces
+    /// its arcs are sampled in), ω = 2 v sin α / L,
     /// α that point's bearing off the frame's heading. On an arc of radius R this turns the frame at
     /// v/R, steadily, along the arc's tangent; turned toward each sampled piece of the arc in turn, it
     /// would turn in bursts at its fastest and rest between, and the slots' speeds jump with it (a
@@ -1177,8 +1178,8 @@ const COURSE_TIME: f64 = 6.0;
 
 /// The time (s) in which a torpedo is asked to turn its heading onto the course it wants: its heading
 /// loop's slowest time constant (about 3 s). Asked more slowly, the turn adds a lag of its own inside
-/// the cross-track loop, which rings where the slots turn (6 s: 4 of 8 random worlds without a
-/// collision, `benchmarks/formation_trial.py --vehicle remus100 --worlds 8 --seed 11`; 3 s: 6 of 8).
+/// the cross-track loop, which rings where the slots turn (6 s: 4 of 8 random worlds succeed without
+/// the filter, `benchmarks/formation_trial.py --vehicle remus100 --worlds 8 --seed 11`; 3 s: 6 of 8).
 const HEADING_TIME: f64 = 3.0;
 
 /// `way` with each inner corner rounded by an arc of radius `radius` (m), or the largest that fits
