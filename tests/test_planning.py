@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import shoal
 from shoal.cli.main import main
+from shoal.running.driver import check_reachable
 from shoal.spec.maze import maze_scenario
 from shoal.spec.navigation import apply_navigation_data
 from shoal.studies.sweep import sweep
@@ -332,3 +333,27 @@ def test_plan_cells_is_the_plans_grid_without_planning(resolution):
         s = s.with_changes(**{"guidance.resolution": resolution})
         q = s.initial_state()[0]
         assert s.compiled.plan_cells(q) == s.compiled.plan(q)["cells"]
+
+
+def ringed_target(gap: float, flyable: bool) -> shoal.Scenario:
+    """The target inside a ring of overlapping 5 m discs (radius 40 m) with one gap of about ``gap`` m."""
+    obstacles, half, step = [], (gap + 10.0) / 80.0, 9.0 / 40.0
+    a = math.pi + half
+    while a < 3.0 * math.pi - half:
+        obstacles.append({"centre": [200.0 + 40.0 * math.cos(a), 40.0 * math.sin(a)], "radius": 5.0})
+        a += step
+    return shoal.Scenario.from_dict({"name": "ringed", "target": {"position": [200.0, 0.0]},
+                                     "agents": {"grid": {"origin": [0.0, 0.0], "count": 9}}, "obstacles": obstacles,
+                                     "guidance": {"flyable": flyable}}, source="ringed.toml")
+
+
+def test_a_refusal_says_when_the_ways_that_keep_the_clearance_are_ones_the_law_cannot_fly():
+    """A 12 m gap keeps the guidance's 2.8 m clearance but not the law's push: refused as a way the law
+    cannot fly (flown once flyable is off, as the message says); a 5 m gap keeps no clearance at all."""
+    with pytest.raises(shoal.ScenarioError) as e:
+        check_reachable(ringed_target(12.0, flyable=True))
+    assert "no way the law can fly" in e.value.reason and "guidance.flyable = false" in e.value.reason
+    check_reachable(ringed_target(12.0, flyable=False))
+    with pytest.raises(shoal.ScenarioError) as e:
+        check_reachable(ringed_target(5.0, flyable=True))
+    assert "no way keeping 2.8 m from every obstacle" in e.value.reason and "law can fly" not in e.value.reason

@@ -63,17 +63,21 @@ class Unreachable(ScenarioError):
     keeping only the required clearance finds (no way there: no law can fly one). ``plan`` is the engine's
     plan (``shoal._core.World.plan``): ``reachable`` (N,) and the ``reasons``."""
 
-    def __init__(self, source: str, plan: dict[str, Any], guided: bool = True, starts: Any = None):
+    def __init__(self, source: str, plan: dict[str, Any], guided: bool = True, starts: Any = None,
+                 unflyable: bool = False):
         self.plan = plan
         stuck = [i for i, ok in enumerate(plan["reachable"]) if not ok]
         first = stuck[0]
         clearance, which = ((plan["clearance_m"], "the guidance's clearance") if guided
                             else (plan["required_clearance_m"], "the required clearance"))
-        keeping = f"{clearance:.3g} m from every obstacle ({which})"
+        keeping = f"{clearance:.3g} m from every obstacle"
+        what = (f"no way the law can fly (the ways that keep {keeping}, {which}, pass where the obstacles' push "
+                "would hold the AUVs back: guidance.flyable takes them out, guidance.flyable = false flies them anyway)"
+                if unflyable else f"no way keeping {keeping} ({which})")
         at = "" if starts is None else f" at {[round(float(x), 2) for x in starts[first]]} m"
         super().__init__(source, "guidance" if guided else "agents", None,
-                         f"unreachable: {len(stuck)} of {len(plan['reachable'])} AUVs have no way keeping {keeping} "
-                         f"(AUV {first}{at} {plan['reasons'][first]})")
+                         f"unreachable: {len(stuck)} of {len(plan['reachable'])} AUVs have {what} (AUV {first}{at} "
+                         f"{plan['reasons'][first]})")
 
 
 class AgainstTheCurrent(Unreachable):

@@ -56,7 +56,8 @@ def check_reachable(scenario: Scenario) -> None:
         sim = Simulation(scenario.compiled, *scenario.initial_state())
         plan = sim.guidance()  # the plans of the run: one per goal region with goals of their own
         if not plan["reachable"].all():
-            raise Unreachable(scenario.name, plan, starts=scenario.initial_state()[0])
+            raise Unreachable(scenario.name, plan, starts=scenario.initial_state()[0],
+                              unflyable=held_back_only(scenario, plan))
         _FRESH[id(scenario)] = (weakref.ref(scenario), sim)
         weakref.finalize(scenario, _FRESH.pop, id(scenario), None)
     check_current(scenario)
@@ -74,6 +75,18 @@ def fresh_simulation(scenario: Scenario) -> Simulation:
     if known is not None and known[0]() is scenario:
         return known[1]
     return Simulation(scenario.compiled, *scenario.initial_state())
+
+
+def held_back_only(scenario: Scenario, plan: dict[str, Any]) -> bool:
+    """Whether every start the guidance's ``plan`` gives no way has one when the ways the law cannot fly
+    are kept (``guidance.flyable`` off): the passages keep the clearance, but the law's push from the
+    obstacles would hold the AUVs back in them. Planned again only for a refusal, with one target."""
+    if not scenario.guidance.flyable or scenario.agents.goals is not None:
+        return False
+    world = scenario.world()
+    world["guidance"] = world["guidance"] | {"flyable": False}
+    loose = World(json.dumps(world, allow_nan=False)).plan(scenario.initial_state()[0])
+    return bool(np.all(np.asarray(loose["reachable"])[~np.asarray(plan["reachable"])]))
 
 
 def check_current(scenario: Scenario) -> dict[str, Any] | None:
@@ -220,7 +233,7 @@ def drive(
     q = scenario.initial_state()[0]
     plan = sim.guidance()
     if plan is not None and not plan["reachable"].all():
-        raise Unreachable(scenario.name, plan, starts=q)
+        raise Unreachable(scenario.name, plan, starts=q, unflyable=held_back_only(scenario, plan))
     plan = unguided_plan(scenario)
     if plan is not None and not plan["reachable"].all():
         raise Unreachable(scenario.name, plan, guided=False, starts=q)
