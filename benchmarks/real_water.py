@@ -193,10 +193,12 @@ def main() -> None:
     parser.add_argument("--kinds", nargs="+", default=["field", "strait"], choices=["field", "strait"])
     parser.add_argument("--cost-only", action="store_true")
     parser.add_argument("--no-cost", action="store_true", help="skip the cost at 10^3")
+    parser.add_argument("--vehicles", nargs="+", default=list(VEHICLES), choices=list(VEHICLES),
+                        help="the current worlds' vehicles")
     args = parser.parse_args()
     if not args.cost_only:
         rows: dict = defaultdict(list)
-        for vehicle in VEHICLES:
+        for vehicle in args.vehicles:
             for seed in range(args.current_seeds):
                 for method in args.methods:
                     m = flown(current_world(vehicle, seed), method)
