@@ -824,7 +824,8 @@ impl Filter {
                 lp::closest(&constraints[..limits], radius, wanted).unwrap_or(wanted)
             };
             if free.dot(u) < 0.5 * free.norm_squared() {
-                (u, outcome) = lp::solve(constraints, hard, radius, turned_right(wanted, self.turn));
+                (u, outcome) =
+                    lp::solve(constraints, hard, radius, turned_right(wanted, self.turn));
             }
         }
         // Relaxed or not, the vehicle can do no more than its box.
