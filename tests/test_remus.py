@@ -319,3 +319,22 @@ def test_two_remus_at_rest_nose_to_nose_back_apart_instead_of_drifting_together(
     assert m["collisions"] == 0, m["collision_events"][:2]
     assert m["min_separation_m"] >= m["required_separation_m"]
     assert m["all_arrived"], m["arrival_time_s"]
+
+
+def test_remus_fleet_from_rest_through_a_strait_gets_going_and_arrives():
+    """Five REMUSes from a 7 m grid at rest, their way through a 25 m strait between two boxes 130 m ahead,
+    guidance and filter at their defaults (a newcomer's world). Before a REMUS below steerage way could
+    back where going ahead cannot keep its barriers, AUV 0 never left its start: it circled at 0.385 m/s,
+    below the 0.5 m/s steerage way, within 20 m of it for all 1150 s while the other four arrived. Now
+    AUVs 0 and 1, braked side by side 1.8 m apart, hold each other for about a minute and then get going:
+    every stall ends and all five arrive, keeping their clearance, without a collision."""
+    data = {"name": "remus-strait-n5", "target": {"position": [7.0, 300.0]},
+            "agents": {"grid": {"origin": [0.0, 0.0], "count": 5}}, "vehicle": {"type": "remus100"},
+            "obstacles": [{"type": "box", "min": [-125.5, 130.0], "max": [-5.5, 180.0]},
+                          {"type": "box", "min": [19.5, 130.0], "max": [139.5, 180.0]}],
+            "guidance": {}, "safety": {"filter": {}}, "integrator": {"record_every": 500}}
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["all_arrived"], m["arrival_time_s"]
+    assert m["collisions"] == 0, m["collision_events"][:2]
+    assert m["min_clearance_m"] >= m["required_clearance_m"]
+    assert all(e["ended_s"] is not None for e in m["stall_events"]), m["stall_events"]
