@@ -138,11 +138,14 @@ fn diagnose<const D: usize>(
                 && ((s.q[j] - s.goals[j]).norm() <= w.safe_radius || aside.is_some_and(|a| a[j]))
         })
         .count();
+    let alone =
+        (0..s.q.len()).all(|j| j == lead || (s.q[j] - s.q[lead]).norm() > w.sensing_range());
     // What holds it, without the counts and widths, which change from one examination to the next.
     let kind = match &passage {
         Some(p) if !(near_goal && arrived_there > 0) => format!("passage {:?}", p.sides),
         _ if near_goal && arrived_there > 0 => "no room".into(),
         _ if settled_round > 0 => "held among settled AUVs".into(),
+        _ if alone => "alone in open water".into(),
         _ => "held by the other AUVs".into(),
     };
     let text = match &passage {
@@ -160,6 +163,12 @@ fn diagnose<const D: usize>(
             "held among {settled_round} AUVs that have arrived at their own goals ({} stalled \
              together), no obstacle within {:.0} m of its way",
             auvs.len(),
+            crate::planning::passage::OPEN
+        ),
+        _ if alone => format!(
+            "in open water: no other AUV within {:.0} m, no obstacle within {:.0} m of its way (its \
+             own law and vehicle hold it)",
+            w.sensing_range(),
             crate::planning::passage::OPEN
         ),
         _ => format!(
