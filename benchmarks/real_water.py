@@ -4,7 +4,6 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
     python benchmarks/real_water.py                   # 3 seeds of each REMUS world, 10 of each current world
     python benchmarks/real_water.py --seeds 10 --current-seeds 30 --sizes 5 10 20 50
     python benchmarks/real_water.py --cost-only
-    python benchmarks/real_water.py --seeds 0 --no-cost --current-seeds 30 --vehicles "double integrator" --guidance
     python benchmarks/real_water.py --seeds 3 --first-seed 3 --sizes 5 10 --methods filter --current-seeds 0 --no-cost
 
 **REMUS 100 fleets** (``paper-remus``'s vehicle, law and [guidance]; N AUVs at rest on a 7 m grid, a target
@@ -16,8 +15,7 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
 
 **Currents** (``tests/test_water.py``'s worlds: 6 AUVs from rest across a row of 8 discs to a target
 120 m away, the paper's law, 600 s: long enough to make good 0.4 m/s against the current): double integrators (2 m/s, 1 m/s²) and surge-yaw vehicles (2 m/s,
-0.5 m/s², 0.5 rad/s) in a uniform current of 0.8 of their top speed in a random direction; ``--guidance``
-adds ``[guidance]`` (the planned way round the discs) at its defaults, ``--vehicles`` flies one vehicle.
+0.5 m/s², 0.5 rad/s) in a uniform current of 0.8 of their top speed in a random direction.
 
 Each world is flown three ways: ``filter`` (the scenario's [safety.filter], its defaults), ``orca``
 (``shoal compare``'s method) and ``law`` (no filter). A run succeeds when every AUV arrived and nothing
@@ -107,7 +105,7 @@ VEHICLES = {
 }
 
 
-def current_world(vehicle: str, seed: int, guidance: bool = False) -> dict:
+def current_world(vehicle: str, seed: int) -> dict:
     rng = np.random.default_rng(seed)
     discs = [{"type": "disc", "centre": [float(x), float(y)], "radius": float(r)}
              for x, y, r in zip(rng.uniform(30, 90, 8), rng.uniform(-30, 30, 8), rng.uniform(2, 6, 8))]
@@ -122,7 +120,7 @@ def current_world(vehicle: str, seed: int, guidance: bool = False) -> dict:
         "current": {"type": "uniform", "velocity": [0.8 * top * math.cos(angle), 0.8 * top * math.sin(angle)]},
         "controller": shoal.Scenario.load("paper").to_dict()["controller"],
         "safety": {"filter": {}},
-    } | ({"guidance": {}} if guidance else {})
+    }
 
 
 def flown(data: dict, method: str) -> dict:
@@ -195,16 +193,13 @@ def main() -> None:
     parser.add_argument("--kinds", nargs="+", default=["field", "strait"], choices=["field", "strait"])
     parser.add_argument("--cost-only", action="store_true")
     parser.add_argument("--no-cost", action="store_true", help="skip the cost at 10^3")
-    parser.add_argument("--vehicles", nargs="+", default=list(VEHICLES), choices=list(VEHICLES),
-                        help="the current worlds' vehicles")
-    parser.add_argument("--guidance", action="store_true", help="fly the current worlds with [guidance] (its defaults)")
     args = parser.parse_args()
     if not args.cost_only:
         rows: dict = defaultdict(list)
-        for vehicle in args.vehicles:
+        for vehicle in VEHICLES:
             for seed in range(args.current_seeds):
                 for method in args.methods:
-                    m = flown(current_world(vehicle, seed, args.guidance), method)
+                    m = flown(current_world(vehicle, seed), method)
                     report_failures(f"{vehicle} in a current, seed {seed}, {method}", m)
                     rows[(f"{vehicle}, current 0.8 top speed", method)].append(m)
         if rows:

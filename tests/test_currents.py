@@ -248,31 +248,3 @@ def test_each_term_apart_reckons_the_damping_over_the_ground_as_the_step_does():
     by_term = controller.control_by_term(q, p, 4.0)
     np.testing.assert_allclose(by_term[0], -0.5 * (p + [0.6, -0.3]), rtol=1e-12)
     np.testing.assert_allclose(by_term.sum(axis=0), controller.control(q, p, 4.0), rtol=1e-12, atol=1e-12)
-
-
-def test_double_integrators_against_a_strong_cross_current_arrive_with_the_filter():
-    """Ten double integrators (2 m/s, 1 m/s²) to a target 300 m north, in a current of 0.8 of their top
-    speed toward the south-east, past four obstacles, with the safety filter at its defaults. Swimming at
-    top speed against the water, most of what the law asks lies along their velocity, which their speed
-    limit takes; that is not being blocked, and turning right (the default for a point mass) would hand
-    them to the current: so turned, 4 of 10 were carried up to 280 m east and did not arrive in time."""
-    data = {
-        "name": "cross-current-filter", "dim": 2,
-        "target": {"position": [10.5, 300.0]},
-        "agents": {"grid": {"origin": [0.0, 0.0], "count": 10}},
-        "vehicle": {"type": "double_integrator", "v_max": 2.0, "a_max": 1.0},
-        "current": {"type": "uniform", "velocity": [1.131, -1.131]},
-        "obstacles": [
-            {"type": "disc", "centre": [-9.5, 100.0], "radius": 6.0},
-            {"type": "disc", "centre": [35.5, 150.0], "radius": 6.0},
-            {"type": "box", "centre": [10.5, 210.0], "size": [24.0, 10.0]},
-            {"type": "disc", "centre": [-19.5, 240.0], "radius": 5.0},
-        ],
-        "integrator": {"dt": 0.05, "record_every": 100},
-        "safety": {"filter": {}},
-    }
-    run = shoal.simulate(shoal.Scenario.from_dict(data))
-    m = run.metrics
-    assert m["all_arrived"] and m["collisions"] == 0, (m["arrived"], m["collision_events"][:3])
-    # Not carried off downstream on the way (turned right, they reached x = 280 m).
-    assert run.positions[:, :, 0].max() < 150.0

@@ -739,8 +739,6 @@ impl Filter {
                 }
             }
         }
-        // The vehicle's own limits end here: what follows are the barriers.
-        let limits = constraints.len();
         // A vehicle still turning to what its command set (a REMUS after its reference) may go either
         // way between: both stopping paths keep clear.
         let turning = me.command.unit_or_zero() * me.p.norm() + me.drift;
@@ -821,21 +819,9 @@ impl Filter {
             wanted.norm().max(2.0 * self.braking)
         };
         let (mut u, mut outcome) = lp::solve(constraints, hard, radius, wanted);
-        // Blocked (the barriers left less than half of what it asked for): it steers to its right
-        // instead. In a current, "what it asked for" is what its own limits leave of it: swimming at its
-        // top speed against the water, most of what the law asks lies along its velocity, which its
-        // speed limit takes, not a barrier; turning that right, away from the way it fights for, would
-        // hand it to the current.
+        // Blocked (less than half of what it asked for is left): it steers to its right instead.
         if self.turn != 0.0 && wanted.dot(u) < 0.5 * wanted.norm_squared() {
-            let free = if me.drift == Vector::ZERO {
-                wanted
-            } else {
-                lp::closest(&constraints[..limits], radius, wanted).unwrap_or(wanted)
-            };
-            if free.dot(u) < 0.5 * free.norm_squared() {
-                (u, outcome) =
-                    lp::solve(constraints, hard, radius, turned_right(wanted, self.turn));
-            }
+            (u, outcome) = lp::solve(constraints, hard, radius, turned_right(wanted, self.turn));
         }
         // Below steerage way, where going ahead cannot keep its barriers (a neighbour or an obstacle
         // ahead, closing as it drifts), a vehicle that may back does: at rest it cannot turn away, and
