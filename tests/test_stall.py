@@ -273,3 +273,28 @@ def test_an_auv_stalled_alone_in_open_water_is_not_said_to_be_held_by_others():
     events = shoal.simulate(shoal.Scenario.from_dict(data, source="alone.toml")).metrics["stall_events"]
     assert [e["auvs"] for e in events] == [[0]]
     assert events[0]["cause"].startswith("in open water: no other AUV within"), events[0]
+
+
+def test_an_auv_carried_out_of_the_planned_region_is_said_to_be_there():
+    """Double integrators (top speed 2 m/s) with the filter in a current of 0.8 of it, across their way:
+    some are carried out of the planned region and stall there, 60 m or more from any obstacle. The
+    cause says so, not that they are nearer to an obstacle than the planning clearance."""
+    data = {
+        "name": "carried",
+        "target": {"position": [10.5, 300.0]},
+        "agents": {"grid": {"origin": [0.0, 0.0], "count": 10}},
+        "vehicle": {"type": "double_integrator", "v_max": 2.0, "a_max": 1.0},
+        "current": {"type": "uniform", "velocity": [1.131, -1.131]},
+        "obstacles": [{"centre": [-9.5, 100.0], "radius": 6.0}, {"centre": [35.5, 150.0], "radius": 6.0},
+                      {"type": "box", "centre": [10.5, 210.0], "size": [24.0, 10.0]},
+                      {"centre": [-19.5, 240.0], "radius": 5.0}],
+        "guidance": {}, "safety": {"filter": {}},
+    }
+    scenario = shoal.Scenario.from_dict(data, source="carried.toml")
+    events = shoal.simulate(scenario).metrics["stall_events"]
+    assert events, "nobody stalled: the case this test is about did not happen"
+    obstacles = data["obstacles"]
+    for e in events:
+        assert e["cause"].startswith("outside the planned region"), e
+        x, y = e["position_m"]
+        assert all(math.dist((x, y), o["centre"]) > 40.0 for o in obstacles), e
