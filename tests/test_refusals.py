@@ -70,7 +70,7 @@ def test_shoal_run_refuses_what_cannot_be_flown_with_exit_2_naming_it(tmp_path, 
     path.write_text(tomlkit.dumps(data), encoding="utf-8")  # written as a user writes it: never read by Shoal first
     assert main(["run", str(path), "--out", str(tmp_path / "runs"), "--no-figures"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ")
+    assert err.startswith(f"error: {path}: "), err  # the file is named, however the check found it
     if key is not None:
         assert key in err, err
     for w in words:

@@ -148,8 +148,11 @@ def run(args: argparse.Namespace, console: Console) -> int:
     check_output_folder(args.out, "--out")
     note_shadowed(args.scenarios)
     scenarios = [scaled(load_for_run(s, args)) for s in args.scenarios]  # every input checked before anything runs
-    for scenario in scenarios:
-        check_reachable(scenario)  # a start with no way is bad input too: nothing flies, nothing is written
+    for scenario, given in zip(scenarios, args.scenarios):
+        try:
+            check_reachable(scenario)  # a start with no way is bad input too: nothing flies, nothing is written
+        except ScenarioError as e:  # said of the scenario's name: the file the user gave is named instead
+            raise ScenarioError(given, e.key, e.value, e.reason, e.suggestion) from None
     names = [s.name for s in scenarios]
     if len(set(names)) != len(names):
         raise ScenarioError(" ".join(args.scenarios), "name", names, "two scenarios share a name; run folders would clash")
