@@ -6,14 +6,12 @@ not be written, 2 bad input (nothing is written), 3 a run diverged, 70 an intern
 
 import sys
 
-from shoal.cli.exits import BAD_INPUT, DIVERGED, INTERNAL, INTERRUPTED, RUN_FAILED
+from shoal.cli.exits import BAD_INPUT, DIVERGED, INTERNAL, INTERRUPTED, RUN_FAILED, ignore_further_interrupts
 
 try:  # the command modules take a second or so to import: a Ctrl-C meanwhile ends as one during a command
     from shoal.cli.main import main, parser
 except KeyboardInterrupt:
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as main's ignore_further_interrupts: exit 130, whatever follows
+    ignore_further_interrupts()
     print("interrupted", file=sys.stderr)
     raise SystemExit(INTERRUPTED) from None
 

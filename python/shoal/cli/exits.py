@@ -1,4 +1,4 @@
-"""The exit codes of the ``shoal`` command (README, "Exit codes and run folders")."""
+"""The exit codes of the ``shoal`` command (README, "Exit codes and run folders"), and how it ends on Ctrl-C."""
 
 #: Everything asked was done.
 OK = 0
@@ -12,3 +12,12 @@ DIVERGED = 3
 INTERNAL = 70
 #: Interrupted (Ctrl-C, SIGINT): whatever was being written was not put in place.
 INTERRUPTED = 130
+
+
+def ignore_further_interrupts() -> None:
+    """Once interrupted, the program ends at once and cleanly: whatever it was writing is already
+    removed, and a second Ctrl-C while it exits (during the interpreter's shutdown, when Python has put
+    SIGINT's default back) would end it by the signal instead of exit 130, or with a traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

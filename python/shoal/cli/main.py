@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from shoal.cli import animate, bench, compare, export, new, run, scenarios, sweep, view
-from shoal.cli.exits import BAD_INPUT, DIVERGED, INTERNAL, INTERRUPTED, RUN_FAILED
+from shoal.cli.exits import BAD_INPUT, DIVERGED, INTERNAL, INTERRUPTED, RUN_FAILED, ignore_further_interrupts
 from shoal.cli.output import console_for
 from shoal.errors import RunDiverged, ScenarioError
 from shoal.extras import MissingExtra
@@ -47,15 +47,6 @@ def parser(only: str | None = None) -> argparse.ArgumentParser:
                 add_arguments(parsed)
             parsed.set_defaults(func=command)
     return p
-
-
-def ignore_further_interrupts() -> None:
-    """Once interrupted, the program ends at once and cleanly: whatever it was writing is already
-    removed, and a second Ctrl-C while it exits (during the interpreter's shutdown, when Python has put
-    SIGINT's default back) would end it by the signal instead of exit 130, or with a traceback."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def main(argv: list[str] | None = None) -> int:

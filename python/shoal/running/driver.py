@@ -53,11 +53,11 @@ def check_reachable(scenario: Scenario) -> None:
         if plan is not None and not plan["reachable"].all():
             raise Unreachable(scenario.name, plan, guided=False, starts=scenario.initial_state()[0])
     elif scenario.formation is None:  # a formation's legs are planned, a leg without a way refused, when read
-        sim = Simulation(scenario.compiled, *scenario.initial_state())
+        q, p = scenario.initial_state()
+        sim = Simulation(scenario.compiled, q, p)
         plan = sim.guidance()  # the plans of the run: one per goal region with goals of their own
         if not plan["reachable"].all():
-            raise Unreachable(scenario.name, plan, starts=scenario.initial_state()[0],
-                              unflyable=held_back_only(scenario, plan))
+            raise Unreachable(scenario.name, plan, starts=q, unflyable=held_back_only(scenario, plan))
         _FRESH[id(scenario)] = (weakref.ref(scenario), sim)
         weakref.finalize(scenario, _FRESH.pop, id(scenario), None)
     check_current(scenario)
