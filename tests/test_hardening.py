@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +20,7 @@ import xarray as xr
 from shoal import Controller, Scenario, ScenarioError
 from shoal._core import ParameterError
 from shoal.cli import BAD_INPUT, DIVERGED, main
-from shoal.errors import RunDiverged, UnknownKey
+from shoal.errors import RunDiverged, StepWarning, UnknownKey
 from shoal.running.driver import simulate
 from shoal.spec.limits import MAX_RUNS, MAX_STEPS
 from shoal.spec.scenario import BUILTIN_DIR
@@ -52,6 +54,38 @@ def test_the_issues_typo_is_refused_before_it_runs(tmp_path, capsys):
     line = one_error_line(capsys.readouterr().err)
     assert "controller.terms[4].c2_gamma = 150.0" in line and "unstable" in line and "dt below" in line
     assert not (tmp_path / "out").exists()
+
+
+def pair_flown(dt: float, duration: float = 100.0) -> tuple[list[str], np.ndarray]:
+    """Two AUVs 7.5 m apart at rest under the paper's formation and damping terms alone: the warnings said
+    when the scenario is read, and their separation at each recorded step (m)."""
+    data = Scenario.load("paper").to_dict()
+    data["controller"]["terms"] = [t for t in data["controller"]["terms"] if t["type"] in ("formation", "damping")]
+    data["agents"] = {"positions": [[0.0, 0.0], [7.5, 0.0]]}
+    data["obstacles"], data["provenance"] = [], {}
+    data["integrator"] = {"dt": dt, "duration": duration, "record_every": 1}
+    data.pop("engine_tables", None)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        scenario = Scenario.from_dict(data, source="pair.toml")
+    run = simulate(scenario)
+    return [str(w.message) for w in said if issubclass(w.category, StepWarning)], np.linalg.norm(run.positions[:, 1] - run.positions[:, 0], axis=1)
+
+
+def test_a_step_too_coarse_for_the_formation_is_said_and_what_it_says_happens():
+    """A user's dt = 5 s passed every check and flew into 14 collisions. A dt past the formation's bound is
+    now said when the scenario is read, naming the bound; past it a pair does not settle at the spacing
+    (7 m) but flies apart, and well within it the same pair settles (the bound is the step's stability
+    test on the pair's relative motion, the simulation is the engine's)."""
+    said, _ = pair_flown(5.0, duration=500.0)
+    assert len(said) == 1 and "integrator.dt = 5 s is too coarse for the formation (controller.terms[0])" in said[0]
+    limit = float(re.search(r"a dt below ([0-9.]+) s", said[0]).group(1))
+    assert 0.3 < limit < 1.0, said[0]
+    said, separation = pair_flown(1.15 * limit)
+    assert said and abs(separation[-1] - 7.0) > 1.0, separation[-1]
+    said, separation = pair_flown(0.5 * limit)
+    assert not said and abs(separation[-1] - 7.0) < 1e-3, separation[-1]
+    assert not pair_flown(0.02)[0]
 
 
 def test_a_target_range_so_small_its_square_is_zero_is_refused_by_name():

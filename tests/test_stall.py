@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 import math
 import re
+from types import SimpleNamespace
 
 import pytest
 
 import shoal
 from shoal.cli.main import main
+from shoal.cli.run import stall_lines
 from shoal.running.driver import unguided_plan
 
 
@@ -51,6 +53,20 @@ def test_the_run_summary_names_the_stall(tmp_path, capsys):
     metrics = json.loads((tmp_path / "runs" / "wall-trap" / "metrics.json").read_text(encoding="utf-8"))
     assert metrics["outcome"] == "stalled" and metrics["stalled"] == [0, 1, 2]
     assert metrics["in_at_end"] == 0 and not metrics["all_in_at_end"]
+
+
+def test_the_summary_names_an_auv_out_at_the_end_whose_stalls_had_ended():
+    """A user's AUV was held 670 s against an obstacle, moved on and was still out when the run ended: the
+    summary said nothing, since only stalls lasting to the end were printed."""
+    metrics = {"arrival_time_s": [10.0, None, 12.0], "pushed_out": [2], "stall_events": [
+        {"auvs": [1], "position_m": [1.0, 2.0], "since_s": 100.0, "ended_s": 400.0, "cause": "against obstacle 0",
+         "recovery": "none"},
+        {"auvs": [1], "position_m": [5.0, 2.0], "since_s": 500.0, "ended_s": 550.0, "cause": "in front of obstacle 2",
+         "recovery": "none"},
+        {"auvs": [0], "position_m": [0.0, 0.0], "since_s": 1.0, "ended_s": 5.0, "cause": "held", "recovery": "none"}]}
+    assert stall_lines([SimpleNamespace(name="w", metrics=metrics)]) == [
+        "w: AUV 1, not in at the end, was stalled 350 s in all (2 times), longest from t = 100 to 400 s at "
+        "(1.0, 2.0) m, against obstacle 0; recovery: none"]
 
 
 def _base(**changes) -> dict:

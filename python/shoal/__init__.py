@@ -17,7 +17,7 @@ import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from shoal.errors import AgainstTheCurrent, CurrentWarning, DockedWarning, RunDiverged, ScenarioError, Unreachable
+from shoal.errors import AgainstTheCurrent, CurrentWarning, DockedWarning, RunDiverged, ScenarioError, StepWarning, Unreachable
 
 if TYPE_CHECKING:
     from shoal.running.controller import Controller
@@ -65,6 +65,6 @@ def save_run(run: "Run", directory: str | Path, figures: bool = True) -> Path:
                      writes=RUN_OUTPUTS + (RUN_FIGURES if figures else ()))
 
 
-__all__ = ["AgainstTheCurrent", "Controller", "CurrentWarning", "DockedWarning", "Replay", "Run", "RunDiverged", "Scenario", "ScenarioError", "Unreachable", "animate", "builtin_names", "drive",
+__all__ = ["AgainstTheCurrent", "Controller", "CurrentWarning", "DockedWarning", "Replay", "Run", "RunDiverged", "Scenario", "ScenarioError", "StepWarning", "Unreachable", "animate", "builtin_names", "drive",
            "load_run", "save_figure", "save_run", "side_by_side_figure", "simulate", "sweep", "tracks_figure",
            "write_run", "xy_figure"]

@@ -103,6 +103,12 @@ class CurrentWarning(UserWarning):
     at the best speed it can make good: said before the run flies (the run still flies)."""
 
 
+class StepWarning(UserWarning):
+    """The time step is too coarse for the formation: pairs at the lattice spacing overshoot it and oscillate
+    (the step's stability test on their relative motion fails): said when the scenario is read (the run
+    still flies)."""
+
+
 class DockedWarning(UserWarning):
     """Some AUVs start within the required clearance of an obstacle, as ``agents.docked = true`` allows
     (docked against a quay): said when the scenario is read (the run still flies)."""

@@ -227,7 +227,8 @@ impl<const D: usize> Stalls<D> {
             .iter()
             .filter_map(|&i| self.event[i])
             .filter(|&e| self.events[e as usize].kind == cause.kind)
-            .min();
+            .min()
+            .or_else(|| self.resumed(auvs, &cause.kind, since));
         let k = going_on.unwrap_or(self.events.len() as u32);
         for &i in auvs {
             let before = self.event[i].map(|e| self.events[e as usize].last_recovery.clone());
@@ -278,6 +279,19 @@ impl<const D: usize> Stalls<D> {
             e.recovery.push_str(&recovery);
             e.last_recovery = recovery;
         }
+    }
+
+    /// An event of some of `auvs` held by the same kind of cause that ended when this stall began (`since`,
+    /// s): they crept forward by a window's progress and stalled again at once, which is the same stall
+    /// going on. Reopened, so that a creeping AUV is one event, not one per window of creep.
+    fn resumed(&mut self, auvs: &[usize], kind: &str, since: f64) -> Option<u32> {
+        let e = self.events.iter().rposition(|e| {
+            e.kind == kind
+                && e.ended_s == Some(since)
+                && e.auvs.iter().any(|&i| auvs.contains(&(i as usize)))
+        })?;
+        self.events[e].ended_s = None;
+        Some(e as u32)
     }
 
     /// Ends event e at step `step` once none of its AUVs is stalled in it any more.
@@ -493,6 +507,38 @@ mod tests {
         assert_eq!(e.cause, "held among 10 AUVs");
         assert_eq!(e.recovery, "let through; then none");
         assert_eq!(report.stalled, vec![true, true]);
+    }
+
+    /// An AUV held against an obstacle that creeps forward a window's progress and is held again at once
+    /// is one stall (a user's AUV held 670 s against one obstacle was five events); held by something
+    /// else after the creep, it is a new one.
+    #[test]
+    fn a_creeping_stall_is_one_event_unless_its_cause_changes() {
+        for (after, events) in [("against obstacle 0", 1), ("held among 3 AUVs", 2)] {
+            let dt = 1.0;
+            let home = [Vector([100.0, 0.0])];
+            let mut q = vec![Vector([0.0, 0.0])];
+            let mut stalls = Stalls::new(&StallSpec::default(), &q, dt);
+            for step in 1..=150u64 {
+                if step == 45 {
+                    q[0] = Vector([3.0, 0.0]); // crept 3 m: more than the window's 2 m
+                }
+                let newly = stalls.check(step, &q, &home, |_| false, |_, _| None);
+                if !newly.is_empty() {
+                    let why = if step < 45 {
+                        "against obstacle 0"
+                    } else {
+                        after
+                    };
+                    stalls.record(step, &q, &newly, cause(why), "none".into(), false);
+                }
+            }
+            let report = stalls.report(150, |_| false);
+            assert_eq!(report.events.len(), events, "{:?}", report.events);
+            assert_eq!(report.events[0].since_s, 0.0);
+            let last = report.events.last().unwrap();
+            assert_eq!((last.cause.as_str(), last.ended_s), (after, None));
+        }
     }
 
     #[test]

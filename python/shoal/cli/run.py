@@ -60,19 +60,42 @@ def summary_table(runs: list[Run]) -> Table:
 
 
 def stall_lines(runs: list[Run]) -> list[str]:
-    """One line per stall that lasted to the end of a run: which AUVs, where, since when, why."""
+    """One line per stall that lasted to the end of a run (which AUVs, where, since when, why), and one per
+    AUV out of its safe area at the end whose stalls had ended (how long it was held in all, and by what)."""
     lines = []
     for run in runs:
-        for e in run.metrics.get("stall_events", []):
+        events = run.metrics.get("stall_events", [])
+        held_at_end = set()
+        for e in events:
             if e["ended_s"] is not None:
                 continue
             auvs = e["auvs"]
+            held_at_end.update(auvs)
             listed = ", ".join(map(str, auvs[:8])) + (", …" if len(auvs) > 8 else "")
             who = f"AUV {auvs[0]}" if len(auvs) == 1 else f"{len(auvs)} AUVs ({listed})"
-            at = ", ".join(f"{x:.1f}" for x in e["position_m"])
-            lines.append(f"{run.name}: {who} stalled since t = {e['since_s']:.0f} s at ({at}) m, {e['cause']}; "
+            lines.append(f"{run.name}: {who} stalled since t = {e['since_s']:.0f} s at ({_at(e)}) m, {e['cause']}; "
                          f"recovery: {e['recovery']}")
+        for i in sorted(_out_at_end(run.metrics) - held_at_end):
+            spells = [e for e in events if i in e["auvs"]]
+            if not spells:
+                continue
+            longest = max(spells, key=lambda e: e["ended_s"] - e["since_s"])
+            held = sum(e["ended_s"] - e["since_s"] for e in spells)
+            lines.append(f"{run.name}: AUV {i}, not in at the end, was stalled {held:.0f} s in all "
+                         f"({len(spells)} time{'s' if len(spells) > 1 else ''}), longest from t = {longest['since_s']:.0f} "
+                         f"to {longest['ended_s']:.0f} s at ({_at(longest)}) m, {longest['cause']}; recovery: "
+                         f"{longest['recovery']}")
     return lines
+
+
+def _at(event: dict) -> str:
+    return ", ".join(f"{x:.1f}" for x in event["position_m"])
+
+
+def _out_at_end(metrics: dict) -> set[int]:
+    """The AUVs not in their safe areas as the run ended: those that never arrived and those pushed out."""
+    never = {i for i, t in enumerate(metrics.get("arrival_time_s", [])) if t is None}
+    return never | set(metrics.get("pushed_out", []))
 
 
 def _or(value, default):

@@ -29,7 +29,7 @@ import tomlkit
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from shoal._core import ParameterError, World, check_environment, schema, vehicle_capability
-from shoal.errors import DockedWarning, ScenarioError, UnknownKey, did_you_mean
+from shoal.errors import DockedWarning, ScenarioError, StepWarning, UnknownKey, did_you_mean
 from shoal.extras import MissingExtra
 from shoal.spec import defaults
 from shoal.spec.acoustic import Acoustic
@@ -207,6 +207,14 @@ class ControllerSpec(SpecModel):
                               "parameter set R1")
     escape: Escape | None = Field(None, description="see shoal.spec.escape: stall detection and escape from local minima; none: off")
 
+
+
+def _stable_dt(c: float, k: float) -> float:
+    """The largest dt (s) for which the semi-implicit Euler step of ẍ = −k·x − c·ẋ (k in 1/s², c in 1/s)
+    is stable: c·dt < 2 and k·dt² + 2c·dt < 4 (Jury's test)."""
+    by_damping = 2.0 / c if c > 0 else math.inf
+    by_stiffness = (math.sqrt(c * c + 4.0 * k) - c) / k if k > 0 else math.inf
+    return min(by_damping, by_stiffness)
 
 class Scenario(SpecModel):
     """One experiment. ``Scenario.load("paper")`` reads a built-in; ``Scenario.load("my.toml")`` a file."""
@@ -712,8 +720,11 @@ class Scenario(SpecModel):
         (1/s: the damping and γ-agent terms' c2γ) and the stiffness k of the target's well (1/s²: the
         γ-agent's c1γ, the exponential attraction's λα_gβm/L_g², docs/model.md) is stable iff c·dt < 2
         and k·dt² + 2c·dt < 4 (Jury's test of its 2 × 2 step matrix); a dt beyond refuses the scenario,
-        naming the gain that sets the bound. (The formation's and the obstacles' terms have no bound
-        that does not depend on the state; the engine's numeric guard stops a run they make diverge.)"""
+        naming the gain that sets the bound. The formation's term is nonlinear and bounded, so a dt
+        beyond the same test on a pair's relative motion, at the stiffest distance within its range,
+        makes pairs overshoot their spacing and fly apart or oscillate rather than diverge: warned
+        (:class:`StepWarning`), not refused. (The obstacles' terms have no bound that does not depend on the state; the engine's
+        numeric guard stops a run they make diverge.)"""
         dt = self.integrator.dt
         terms = self.controller.terms
         damping = [(f"controller.terms[{k}].c2_gamma", t.c2_gamma) for k, t in enumerate(terms) if t.type in ("damping", "gamma_agent")]
@@ -729,6 +740,7 @@ class Scenario(SpecModel):
         c = sum(g for _, g in damping)
         stiffness = sum(g for _, g in wells)
         if c * dt < 2.0 and stiffness * dt**2 + 2.0 * c * dt < 4.0:
+            self._check_lattice_step(source, c)
             return
         if c * dt >= 2.0:
             key, gain = max(damping, key=lambda kg: kg[1])
@@ -736,11 +748,36 @@ class Scenario(SpecModel):
         else:
             key, gain = max(wells, key=lambda kg: kg[1])
             what = f"the target well's stiffness k·dt² + 2c·dt = {stiffness * dt**2 + 2 * c * dt:.3g}, at most 4"
-        limit = min(2.0 / c if c > 0 else np.inf,
-                    (-2.0 * c + np.sqrt(4.0 * c * c + 4.0 * stiffness)) / stiffness if stiffness > 0 else np.inf)
         value = get_key(self.to_dict(), key)
         raise ScenarioError(source, key, value, f"with integrator.dt = {dt:g} s the step is unstable ({what}): the state "
-                            f"would grow without bound; a dt below {limit:.3g} s, or a smaller gain")
+                            f"would grow without bound; a dt below {_stable_dt(c, stiffness):.3g} s, or a smaller gain")
+
+    def _check_lattice_step(self, source: str, c: float) -> None:
+        """Warns when a pair's relative motion fails the step's stability test somewhere within the
+        formation's range: each AUV has its absolute damping ``c`` (1/s) and feels the pair's local
+        stiffness (the slope of ``Formation.pair_gains``' pull) and consensus damping, so their relative
+        motion feels each twice."""
+        if self.vehicle is not None and not isinstance(self.vehicle, DoubleIntegrator):
+            return  # its autopilot, not the step, follows the law's acceleration
+        dt = self.integrator.dt
+        formations = [(k, t) for k, t in enumerate(self.controller.terms) if t.type == "formation"]
+        if not formations:
+            return
+        x = np.linspace(0.0, max(t.r for _, t in formations), 2049)[1:]
+        stiffness, damping = np.zeros_like(x), np.full_like(x, c)
+        for _, t in formations:
+            pull, consensus = t.pair_gains(x)
+            stiffness += 2.0 * np.maximum(np.gradient(pull, x), 0.0)
+            damping += 2.0 * consensus
+        worst = int(np.argmax(stiffness * dt**2 + 2.0 * damping * dt))
+        if damping[worst] * dt < 2.0 and stiffness[worst] * dt**2 + 2.0 * damping[worst] * dt < 4.0:
+            return
+        limit = min(_stable_dt(float(g), float(s)) for s, g in zip(stiffness, damping))
+        warnings.warn(f"{source}: integrator.dt = {dt:g} s is too coarse for the formation (controller.terms"
+                      f"[{formations[0][0]}]): two AUVs {x[worst]:.3g} m apart overshoot their spacing, and may fly "
+                      f"apart or collide (their relative motion's k·dt² + 2c·dt = "
+                      f"{stiffness[worst] * dt**2 + 2.0 * damping[worst] * dt:.3g} there, at most 4); a dt below "
+                      f"{limit:.3g} s", StepWarning, stacklevel=2)
 
     # ---- what the engine consumes ---------------------------------------------------------------------
     def initial_state(self) -> tuple[np.ndarray, np.ndarray]:

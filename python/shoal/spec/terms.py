@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
+import numpy as np
 from pydantic import Field
 
 from shoal.spec.limits import MAX_INTEGER
@@ -36,6 +37,24 @@ class Formation(TermModel):
     h: float = Field(0.2, description="bump-function knee h, in (0, 1)")
     a: float = Field(5.0, description="action-function a, 0 < a ≤ b")
     b: float = Field(5.0, description="action-function b, ≥ a")
+
+    def pair_gains(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For two AUVs ``x`` (m, any shape) apart: the pull of the gradient term on each, along the line
+        between them, c1α·φ_α(‖x‖_σ)·σ'(x) (m/s², > 0 toward the other), and the velocity consensus's
+        damping of their relative motion on each, c2α·a_ij (1/s). docs/model.md, the α-term."""
+        eps = self.epsilon
+
+        def sigma(y):
+            return (np.sqrt(1.0 + eps * y * y) - 1.0) / eps
+
+        def bump(z):
+            return np.where(z < self.h, 1.0, np.where(z <= 1.0, 0.5 * (1.0 + np.cos(np.pi * (z - self.h) / (1.0 - self.h))), 0.0))
+
+        c = abs(self.a - self.b) / np.sqrt(4.0 * self.a * self.b)
+        z = sigma(x) - sigma(self.d)
+        phi = 0.5 * ((self.a + self.b) * (z + c) / np.sqrt(1.0 + (z + c) ** 2) + (self.a - self.b))
+        a_ij = bump(sigma(x) / sigma(self.r))
+        return self.c1_alpha * a_ij * phi * x / np.sqrt(1.0 + eps * x * x), self.c2_alpha * a_ij
 
 
 class ExponentialAttraction(TermModel):
