@@ -270,7 +270,7 @@ def test_a_source_that_is_not_a_name_or_path_is_a_scenario_error(source):
 def test_a_name_too_long_for_the_file_system_is_a_scenario_error():
     # Longer than any file name may be (255 bytes here): the folder check must not raise OSError.
     for load in (Scenario.load, Sweep.load):
-        with pytest.raises(ScenarioError, match="no such file or built-in") as e:
+        with pytest.raises(ScenarioError, match="cannot be read: File name too long") as e:
             load("x" * 10_000)
         assert e.value.source == "x" * 10_000
         assert len(str(e.value)) < 1_000, "the message repeats the whole name"
@@ -551,6 +551,33 @@ def test_an_output_folder_that_is_a_file_is_bad_input(tmp_path, capsys):
         assert main(argv) == BAD_INPUT, argv
         assert str(path) in one_error_line(capsys.readouterr().err)
     assert path.read_text() == "mine"
+
+
+@pytest.mark.parametrize("make, says", [
+    (lambda tmp: Path(os.devnull), "is not a regular file"),
+    (lambda tmp: (tmp / "a.toml").symlink_to(tmp / "b.toml") or (tmp / "b.toml").symlink_to(tmp / "a.toml") or tmp / "a.toml",
+     "cannot be read: Too many levels of symbolic links"),
+    (lambda tmp: (tmp / "gone.toml").symlink_to(tmp / "nowhere.toml") or tmp / "gone.toml",
+     "is a symbolic link to"),
+])
+def test_a_scenario_path_that_is_no_regular_file_says_what_it_is(tmp_path, capsys, make, says):
+    """A user's /dev/null and loop of links were each said to be "no such file or built-in scenario"."""
+    path = make(tmp_path)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--no-figures"]) == BAD_INPUT
+    line = one_error_line(capsys.readouterr().err)
+    assert says in line and "no such file" not in line and str(path) in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_index_past_a_list_s_end_says_how_long_the_list_is_and_a_misspelt_choice_the_one_meant(capsys):
+    """A user's obstacles[7] was answered with "did you mean 'obstacles[5].radius'"; a shape 'wegde' listed
+    the shapes without the one meant."""
+    assert main(["run", "paper", "--set", "obstacles[7].radius=3", *RUN_ARGS]) == BAD_INPUT
+    line = one_error_line(capsys.readouterr().err)
+    assert "obstacles has 6 entries, obstacles[0] to obstacles[5]" in line and "did you mean" not in line
+    with pytest.raises(ScenarioError, match=r"formation.shape = 'wegde': .*; did you mean 'wedge'\?"):
+        Scenario.from_dict({"name": "w", "target": {"position": [100.0, 0.0]}, "agents": {"positions": [[0.0, 0.0], [0.0, 8.0]]},
+                            "formation": {"shape": "wegde", "spacing": 8.0}})
 
 
 RUN_ARGS = ["--no-figures", "--set", "integrator.duration=1"]

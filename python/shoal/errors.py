@@ -29,7 +29,7 @@ class ScenarioError(ValueError):
         self.suggestion = suggestion
         where = _cut(str(source)) if key is None else f"{_cut(str(source))}: {_cut(key) or repr(key)}"
         shown = "" if value is None else f" = {_shown(value)}"
-        hint = "" if suggestion is None or f"{suggestion!r}" in reason else f"; did you mean {suggestion!r}?"
+        hint = "" if suggestion is None or f"did you mean {suggestion!r}" in reason else f"; did you mean {suggestion!r}?"
         self.message = f"{where}{shown}: {reason}{hint}"
         super().__init__(self.message)
 

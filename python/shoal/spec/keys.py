@@ -91,6 +91,26 @@ def expand_key(data: Any, key: str) -> list[str]:
     return [k for i in range(len(items)) for k in expand_key(data, f"{head}[{i}]{tail}")]
 
 
+def _index_beyond(data: Any, key: str) -> str | None:
+    """Where ``key`` indexes past the end of one of ``data``'s lists, how many entries that list has
+    (``obstacles[7]`` of a scenario with six obstacles); else None."""
+    head = ""
+    for part in split(key):
+        if isinstance(part, int):
+            if not isinstance(data, list):
+                return None
+            if part >= len(data):
+                last = f", {head}[0] to {head}[{len(data) - 1}]" if data else ""
+                return f"{head} has {len(data)} entr{'y' if len(data) == 1 else 'ies'}{last}"
+            head += f"[{part}]"
+        elif part == "*" or not isinstance(data, dict) or part not in data:
+            return None
+        else:
+            head += f".{part}" if head else part
+        data = data[part]
+    return None
+
+
 def dotted_keys(data: Any, prefix: str = "") -> list[str]:
     """Every dotted key of ``data`` (tables and lists, and each value in them)."""
     out: list[str] = []
@@ -118,6 +138,9 @@ def keys_for(data: Any, key: str, source: str, value: Any, what: str = "the scen
         wildcard = re.sub(r"\[\d+\]", "[*]", key)
         known = dotted_keys(data)
         known += [re.sub(r"\[\d+\]", "[*]", k) for k in known] if wildcard != key or "[*]" in key else []
+        beyond = _index_beyond(data, key)
+        if beyond is not None:
+            raise UnknownKey(source, key, value, f"no such key in {what}: {beyond}") from None
         raise UnknownKey(source, key, value, f"no such key in {what}", did_you_mean(key, known)) from None
     if not keys:
         raise UnknownKey(source, key, value, f"matches nothing in {what} (an empty list)")

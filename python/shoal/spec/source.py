@@ -33,11 +33,22 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def _is_dir(path: Path) -> bool:
+def _not_a_file(path: Path, kind: str) -> str:
+    """Why ``path``, which is not a regular file, cannot be read as a ``kind``."""
     try:
-        return path.is_dir()
-    except (OSError, ValueError):  # as in _is_file
-        return False
+        if path.is_dir():
+            return "is a folder, not a file"
+        if os.path.lexists(path):
+            if path.is_symlink() and not path.exists():
+                os.stat(path)  # raises: a loop of links, or a link to nothing
+            return "is not a regular file (a device, a pipe or a socket)"
+    except FileNotFoundError:
+        return f"is a symbolic link to {os.readlink(path)!r}, which does not exist"
+    except OSError as e:
+        return f"cannot be read: {e.strerror or e}"
+    except ValueError:  # as in _is_file
+        pass
+    return f"no such file or built-in {kind}"
 
 
 def builtin_path(source: str | Path, builtin_dir: Path) -> Path | None:
@@ -70,8 +81,9 @@ def read_toml(source: str | Path, builtin_dir: Path, kind: str) -> tuple[Path, s
     path = builtin_path(source, builtin_dir) or Path(source)
     if not _is_file(path):
         names = builtin_names(builtin_dir)
-        why = "is a folder, not a file" if _is_dir(path) else f"no such file or built-in {kind}"
-        raise ScenarioError(str(source), None, None, f"{why} (built-ins: {', '.join(names)})",
+        why = _not_a_file(path, kind)
+        listed = f" (built-ins: {', '.join(names)})" if why.startswith("no such") else ""
+        raise ScenarioError(str(source), None, None, f"{why}{listed}",
                             did_you_mean(source, names) if not path.suffix else None)
     try:
         size = path.stat().st_size
