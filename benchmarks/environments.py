@@ -4,8 +4,9 @@
 
 1. Steps per second at B = `--batch` worlds of `paper`, side by side in one process with the same random
    actions: ShoalVectorEnv (B worlds in one engine call, all cores) and gymnasium.vector.SyncVectorEnv of
-   B single ShoalEnv (a Python loop over the worlds); and whether the batched results are the same bits on
-   one thread and on all cores.
+   B single ShoalEnv (a Python loop over the worlds), their ratio; whether the batched results are the same
+   bits on one thread and on all cores; and how far the batched rate is from the target of 10^6
+   world-steps/s.
 2. The scripted baseline (the paper's law as the policy, `LawPolicy`) scoring as `shoal run`: on every
    built-in scenario an environment can hold (not `[navigation]`: environments act on the true state; a
    jittered start without its jitter, which an environment draws itself), its arrivals and closest approach against
@@ -28,6 +29,10 @@ from shoal.interfaces.baseline import LawPolicy
 from shoal.interfaces.gymnasium_env import ShoalEnv
 from shoal.interfaces.vector_env import ShoalVectorEnv
 from shoal.interfaces.worlds import Worlds, unsupported
+
+
+#: World-steps per second the batched environment is to reach (256 worlds of 10 AUVs on 2 cores).
+TARGET = 1e6
 
 
 def with_environment(scenario: shoal.Scenario, **table) -> shoal.Scenario:
@@ -58,6 +63,9 @@ def steps_per_second(batch: int, steps: int) -> None:
     print(f"  ShoalVectorEnv  {batch / t_batched:10,.0f} world-steps/s ({t_batched * 1e3:.2f} ms per batched step)")
     print(f"  SyncVectorEnv   {batch / t_sync:10,.0f} world-steps/s ({t_sync * 1e3:.2f} ms per step of the B worlds)")
     print(f"  speed-up {t_sync / t_batched:.1f}x; same bits on 1 thread and on all: {'yes' if same else 'NO'}")
+    rate = batch / t_batched
+    verdict = "met" if rate >= TARGET else f"not met: {TARGET / rate:.2f}x short"
+    print(f"  target {TARGET:,.0f} world-steps/s (issue #26): {rate / TARGET:.2f} of it, {verdict}")
 
 
 def play(worlds: Worlds) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -101,8 +101,11 @@ class VecEnvironment:
         """(B, N, D, O)."""
     def reset(self, seeds: list[int]) -> None:
         """Episode 0 of seeds[b] in world b."""
-    def step(self, actions: np.ndarray) -> None:
-        """One action (B, N, D) in m/s² for every AUV of every world."""
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray, np.ndarray, np.ndarray | None]:
+        """One action (B, N, D) in m/s² for every AUV of every world; returns the observations (B, N, O),
+        rewards (B, N), terminated, truncated (B,), collisions, clearances (m), arrivals (B, N) and the
+        final observations (B, N, O) if an episode ended (else None)."""
     def observations(self) -> np.ndarray:
         """(B, N, O)."""
     def final_observations(self) -> np.ndarray:

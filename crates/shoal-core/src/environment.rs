@@ -236,11 +236,13 @@ struct Episode<const D: usize> {
     decision: Option<Decision<D>>,
     /// Scratch of the observation: (distance², index) of candidates.
     nearest: Vec<(f64, u32)>,
-    /// Buffers an action reuses: the outcome before the last, the commands, each AUV's distance to
-    /// its goal and whether it had arrived, before the action.
+    /// Each AUV's distance to its goal at the current state (m).
+    distances: Vec<f64>,
+    /// Buffers an action reuses: the outcome before the last, the commands, the distances and whether
+    /// each AUV had arrived, before the action.
     spare: Outcome,
     controls: Vec<Vector<D>>,
-    distances: Vec<f64>,
+    before: Vec<f64>,
     arrived_before: Vec<bool>,
 }
 
@@ -299,6 +301,7 @@ impl<const D: usize> VecEnvironment<D> {
                 spare: Outcome::default(),
                 controls: Vec::new(),
                 distances: Vec::new(),
+                before: Vec::new(),
                 arrived_before: Vec::new(),
             };
             episode.sim.skip_measures(); // what an environment measures, it measures itself
@@ -576,6 +579,14 @@ impl<const D: usize> Episode<D> {
         for ((a, &q), &g) in self.arrived.iter_mut().zip(self.sim.positions()).zip(goals) {
             *a = (q - g).norm_squared() <= r2;
         }
+        self.distances.clear();
+        self.distances.extend(
+            self.sim
+                .positions()
+                .iter()
+                .zip(goals)
+                .map(|(&q, &g)| (q - g).norm()),
+        );
         let n = self.arrived.len();
         self.outcome = Outcome {
             reward: vec![0.0; n],
@@ -617,15 +628,10 @@ impl<const D: usize> Episode<D> {
         }));
         let n = u.len();
         let r2 = self.arrival_radius_squared();
-        let mut before = std::mem::take(&mut self.distances);
-        before.clear();
-        before.extend(
-            self.sim
-                .positions()
-                .iter()
-                .zip(self.sim.goals())
-                .map(|(&q, &g)| (q - g).norm()),
-        );
+        // The distances at the state the action starts from, as the last action or the start left them.
+        let mut before = std::mem::take(&mut self.before);
+        std::mem::swap(&mut before, &mut self.distances);
+        self.distances.clear();
         let mut arrived_before = std::mem::take(&mut self.arrived_before);
         arrived_before.clone_from(&self.arrived);
         let mut outcome = std::mem::take(&mut self.spare);
@@ -661,8 +667,10 @@ impl<const D: usize> Episode<D> {
         let w = &spec.reward;
         let goals = self.sim.goals();
         for (i, &q) in self.sim.positions().iter().enumerate() {
+            let distance = (q - goals[i]).norm();
+            self.distances.push(distance);
             let r = &mut outcome.reward[i];
-            *r += w.progress * (before[i] - (q - goals[i]).norm());
+            *r += w.progress * (before[i] - distance);
             if self.arrived[i] && !arrived_before[i] {
                 *r += w.arrival;
             }
@@ -681,7 +689,7 @@ impl<const D: usize> Episode<D> {
             (spec.end_on_arrival && all_arrived) || (spec.end_on_collision && collided);
         outcome.truncated = !outcome.terminated && self.steps >= spec.max_steps;
         outcome.arrived.clone_from(&self.arrived);
-        (self.controls, self.distances, self.arrived_before) = (u, before, arrived_before);
+        (self.controls, self.before, self.arrived_before) = (u, before, arrived_before);
         self.observe(spec);
         if outcome.terminated || outcome.truncated {
             std::mem::swap(&mut self.observation, &mut self.final_observation);
@@ -692,7 +700,8 @@ impl<const D: usize> Episode<D> {
         Ok(())
     }
 
-    /// Writes every AUV's observation at the current state (see the module's description).
+    /// Writes every AUV's observation at the current state (see the module's description), every
+    /// value of it, padding included, in one pass over the AUVs.
     fn observe(&mut self, spec: &EnvironmentSpec) {
         let (q, p, goals) = (
             self.sim.positions(),
@@ -703,9 +712,8 @@ impl<const D: usize> Episode<D> {
         let guidance = self.sim.state().guidance.as_ref();
         let neighbours = self.sim.neighbours();
         let size = spec.observation_size(D, guidance.is_some());
-        // Padding is zeros but for an obstacle's distance: the rows are zeroed first, then written.
+        let (k, m) = (spec.neighbours, spec.obstacles);
         let out = &mut self.observation;
-        out.clear();
         out.resize(q.len() * size, 0.0);
         let nearest = &mut self.nearest;
         for (i, row) in out.chunks_exact_mut(size).enumerate() {
@@ -717,49 +725,70 @@ impl<const D: usize> Episode<D> {
                 row.put(&direction.0);
                 row.put(&[length]);
             }
+            // The k nearest by (distance², index): the list is in index order, so each goes after
+            // those as near.
             nearest.clear();
-            nearest.extend(
-                neighbours
-                    .of(i)
-                    .iter()
-                    .map(|&j| ((q[j as usize] - q[i]).norm_squared(), j)),
-            );
-            nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            for &(_, j) in nearest.iter().take(spec.neighbours) {
+            for &j in neighbours.of(i) {
+                let d2 = (q[j as usize] - q[i]).norm_squared();
+                insert_nearest(nearest, k, (d2, j));
+            }
+            for &(_, j) in nearest.iter() {
                 let j = j as usize;
                 row.put(&(q[j] - q[i]).0);
                 row.put(&(p[j] - p[i]).0);
                 row.put(&[1.0]);
             }
-            row.skip(spec.neighbours.saturating_sub(nearest.len()) * (2 * D + 1));
-            if spec.obstacles == 0 {
+            row.zeros((k - nearest.len()) * (2 * D + 1));
+            if m == 0 {
                 continue;
             }
             nearest.clear();
-            nearest.extend(
-                obstacles
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, o)| within(o, q[i], spec.obstacle_range))
-                    .map(|(k, o)| (o.clearance(q[i]), k as u32))
-                    .filter(|&(delta, _)| delta <= spec.obstacle_range),
-            );
-            nearest.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            for &(_, o) in nearest.iter().take(spec.obstacles) {
+            for (o, obstacle) in obstacles.iter().enumerate() {
+                if !within(obstacle, q[i], spec.obstacle_range) {
+                    continue;
+                }
+                let delta = obstacle.clearance(q[i]);
+                if delta <= spec.obstacle_range {
+                    insert_nearest(nearest, m, (delta, o as u32));
+                }
+            }
+            for &(_, o) in nearest.iter() {
                 let surface = obstacles[o as usize].closest(q[i]);
                 row.put(&[surface.delta]);
                 row.put(&surface.normal.0);
                 row.put(&[1.0]);
             }
-            for _ in nearest.len()..spec.obstacles {
+            for _ in nearest.len()..m {
                 row.put(&[spec.obstacle_range]);
-                row.skip(D + 1);
+                row.zeros(D + 1);
             }
         }
     }
 }
 
-/// One AUV's observation as it is written, part after part, over zeros.
+/// Puts `entry` (a key, an index) among the `keep` smallest of `kept` (sorted by key, then index),
+/// after those of an equal key: given in increasing index order, the entries stay sorted by (key,
+/// index), as sorting them all would leave them, and only the first `keep` are held.
+#[inline]
+fn insert_nearest(kept: &mut Vec<(f64, u32)>, keep: usize, entry: (f64, u32)) {
+    let mut at = kept.len();
+    while at > 0 && kept[at - 1].0.total_cmp(&entry.0).is_gt() {
+        at -= 1;
+    }
+    if at >= keep {
+        return;
+    }
+    if kept.len() < keep {
+        kept.push(entry);
+    }
+    // The few held are shifted one by one: no call to move memory.
+    for t in (at + 1..kept.len()).rev() {
+        kept[t] = kept[t - 1];
+    }
+    kept[at] = entry;
+}
+
+/// One AUV's observation as it is written, part after part.
 struct Row<'a> {
     row: &'a mut [f64],
     at: usize,
@@ -771,8 +800,9 @@ impl Row<'_> {
         self.at += values.len();
     }
 
-    /// Leaves `n` values at zero (padding).
-    fn skip(&mut self, n: usize) {
+    /// Writes `n` zeros (padding).
+    fn zeros(&mut self, n: usize) {
+        self.row[self.at..self.at + n].fill(0.0);
         self.at += n;
     }
 }
@@ -866,6 +896,33 @@ mod tests {
             &[26.0, -1.0, 0.0, 1.0],
             "the disc's surface 26 m ahead"
         );
+    }
+
+    #[test]
+    fn the_nearest_kept_are_the_first_of_all_sorted_by_key_then_index() {
+        // Keys with many ties (a few values), given in index order, kept 0 to 6 at a time.
+        let mut state = 1u64;
+        for keep in 0..7 {
+            for count in 0..12u32 {
+                let entries: Vec<(f64, u32)> = (0..count)
+                    .map(|j| {
+                        state += 1;
+                        (
+                            (crate::random::uniform(5, state, 0, 0, 0) * 4.0).floor() - 1.0,
+                            j,
+                        )
+                    })
+                    .collect();
+                let mut kept = Vec::new();
+                for &e in &entries {
+                    insert_nearest(&mut kept, keep, e);
+                }
+                let mut sorted = entries.clone();
+                sorted.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                sorted.truncate(keep);
+                assert_eq!(kept, sorted, "keep {keep} of {entries:?}");
+            }
+        }
     }
 
     #[test]

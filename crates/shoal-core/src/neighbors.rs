@@ -154,6 +154,51 @@ impl Neighbours {
         }
     }
 
+    /// The lists within `r` (m) of every pair of `q`: those of [`Neighbours::brute_force`], each
+    /// agent's room N − 1 slots, in one pass over the others before it and one over those after.
+    fn fill_all_pairs<const D: usize>(&mut self, q: &[Vector<D>], r: f64) {
+        let n = q.len();
+        let room = n.saturating_sub(1);
+        // r ≤ 0: no distance is below 0, so every list is empty, as a cell list leaves them.
+        let r2 = if r > 0.0 { r * r } else { 0.0 };
+        self.offsets.clear();
+        self.offsets.extend((0..=n).map(|i| i * room));
+        self.ids.clear();
+        self.ids.resize(n * room, 0);
+        self.lens.clear();
+        self.nearest.clear();
+        let mut pairs = 0;
+        for (i, (&qi, slots)) in q
+            .iter()
+            .zip(self.ids.chunks_exact_mut(room.max(1)))
+            .enumerate()
+        {
+            let (mut kept, mut closest) = (0, f64::INFINITY);
+            // Written always, kept only within r (as `keep_within`): no branch on the distance. Fewer
+            // are kept than were visited, so `kept` is within the room.
+            let mut visit = |j: usize, qj: Vector<D>| {
+                let s2 = (qj - qi).norm_squared();
+                slots[kept] = j as u32;
+                kept += (s2 < r2) as usize;
+                closest = if s2 < closest { s2 } else { closest };
+            };
+            for (j, &qj) in q[..i].iter().enumerate() {
+                visit(j, qj);
+            }
+            for (j, &qj) in q[i + 1..].iter().enumerate() {
+                visit(i + 1 + j, qj);
+            }
+            self.lens.push(kept as u32);
+            self.nearest
+                .push(if kept > 0 { closest } else { f64::INFINITY });
+            pairs += kept;
+        }
+        // A lone agent has no room, and so no chunk above: its empty list.
+        self.lens.resize(n, 0);
+        self.nearest.resize(n, f64::INFINITY);
+        self.pairs = pairs;
+    }
+
     /// Brute-force search: `j` is a neighbour of `i` when `j ≠ i` and `‖q_j − q_i‖ < r`. O(N²); the test oracle.
     pub fn brute_force<const D: usize>(q: &[Vector<D>], r: f64) -> Self {
         let mut out = Neighbours::default();
@@ -259,6 +304,11 @@ type ListsOfChunk = (Vec<u32>, Vec<(u32, u32)>);
 
 /// Up to this many agents, testing every pair is cheaper than hashing cells (and gives the same lists).
 const BRUTE_FORCE_MAX: usize = 48;
+
+/// Up to this many agents, the Verlet lists test every pair at every step instead of keeping
+/// candidates: a swarm of 10 AUVs of the paper at 10 to 20 m/s went through its skin every two or three
+/// steps, and filtering the candidates cost more than finding every pair anew.
+const ALL_PAIRS_MAX: usize = 32;
 
 impl CellList {
     /// Rebuilds `out` with the neighbours of every agent within range `r` (m); `r ≤ 0` gives empty lists.
@@ -431,6 +481,17 @@ impl<const D: usize> VerletLists<D> {
         values: &mut Vec<T>,
         each: impl Fn(usize, &[u32]) -> T + Sync,
     ) {
+        if q.len() <= ALL_PAIRS_MAX {
+            // A small swarm moves through its skin in a few steps: every pair at every step is cheaper
+            // than keeping candidates, and gives the same lists.
+            out.fill_all_pairs(q, r);
+            self.built_at.clear(); // a larger swarm later searches its candidates anew
+            self.crowded = None;
+            self.rebuilds += 1;
+            values.clear();
+            values.extend((0..q.len()).map(|i| each(i, out.of(i))));
+            return;
+        }
         let skin = SKIN * r;
         if self.stale(q, r, skin) {
             self.crowded = self.cells.build(q, r + skin, &mut self.candidates);
@@ -685,10 +746,46 @@ mod tests {
     }
 
     #[test]
+    fn a_small_swarm_tests_every_pair_at_every_step() {
+        // Up to ALL_PAIRS_MAX agents every update is a search of every pair; one more keeps candidates.
+        for n in [0, 1, 2, 10, ALL_PAIRS_MAX, ALL_PAIRS_MAX + 1] {
+            let (r, mut seed) = (5.0, 3u64);
+            let mut q: Vec<Vector<2>> = (0..n)
+                .map(|_| Vector([0.0; 2].map(|_| 12.0 * uniform(&mut seed))))
+                .collect();
+            let (mut lists, mut out) = (VerletLists::default(), Neighbours::default());
+            for _ in 0..20 {
+                lists.update(&q, r, &mut out);
+                assert_lists_equal(&out, &q, r);
+                for x in &mut q {
+                    for v in &mut x.0 {
+                        *v += 0.4 * (uniform(&mut seed) - 0.5);
+                    }
+                }
+            }
+            let every = n <= ALL_PAIRS_MAX;
+            assert_eq!(
+                lists.rebuilds() == 20,
+                every,
+                "n = {n}: {}",
+                lists.rebuilds()
+            );
+            lists.update(&q, -1.0, &mut out);
+            assert_eq!(out.pair_count(), 0, "no range, no neighbours");
+        }
+    }
+
+    /// `q` among ALL_PAIRS_MAX agents far from it and from each other, so the lists keep candidates.
+    fn among_a_far_crowd(mut q: Vec<Vector<2>>, r: f64) -> Vec<Vector<2>> {
+        q.extend((0..ALL_PAIRS_MAX).map(|k| Vector([1e4 + 3.0 * r * k as f64, 1e4])));
+        q
+    }
+
+    #[test]
     fn candidates_cover_agents_closing_in_by_almost_the_skin() {
         let (r, mut lists, mut out) = (10.0, VerletLists::default(), Neighbours::default());
         let skin = SKIN * r;
-        let mut q = vec![Vector([0.0, 0.0]), Vector([r + 0.9 * skin, 0.0])];
+        let mut q = among_a_far_crowd(vec![Vector([0.0, 0.0]), Vector([r + 0.9 * skin, 0.0])], r);
         lists.update(&q, r, &mut out);
         assert!(out.of(0).is_empty());
         // Each moves 0.48 of the skin toward the other: no rebuild, and now they are neighbours.
@@ -698,7 +795,7 @@ mod tests {
         assert_eq!(lists.rebuilds(), 1);
         assert_eq!(out.of(0), &[1]);
         // From beyond the skin, a larger move triggers a rebuild and finds them.
-        let mut q = vec![Vector([0.0, 0.0]), Vector([r + 2.0 * skin, 0.0])];
+        let mut q = among_a_far_crowd(vec![Vector([0.0, 0.0]), Vector([r + 2.0 * skin, 0.0])], r);
         lists.update(&q, r, &mut out);
         q[1].0[0] -= 2.5 * skin;
         lists.update(&q, r, &mut out);

@@ -7,7 +7,7 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use shoal_core::{EnvironmentSpec, Vector};
 
 /// B worlds of one scenario for reinforcement learning (shoal-core's `environment` module), stepped
@@ -115,7 +115,14 @@ impl VecEnvironment {
     }
 
     /// One action per AUV of every world, actions (B, N, D) m/s²; the GIL is released while it runs.
-    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray3<'_, f64>) -> PyResult<()> {
+    /// Returns what it did, in one call: (observations (B, N, O), rewards, terminated, truncated,
+    /// collisions, clearances, arrivals (as [`Self::outcome`] names them), and the final observations
+    /// (B, N, O) if some episode ended, else None).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray3<'_, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let (b, n, _) = self.sizes();
         let shape = actions.shape();
         if shape != [b, n, self.dim] {
@@ -127,7 +134,27 @@ impl VecEnvironment {
         let a = actions
             .as_slice()
             .map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
-        self.run(py, |e| e.step(a), |e| e.step(a)).map_err(to_py)
+        self.run(py, |e| e.step(a), |e| e.step(a)).map_err(to_py)?;
+        let o = self.sizes().2;
+        by_dim!(&self.inner, e => {
+            let ended = e.terminated().iter().zip(e.truncated()).any(|(&a, b)| a || b);
+            let last = if ended {
+                array3(py, e.final_observations(), [b, n, o])?
+            } else {
+                py.None().into_bound(py)
+            };
+            (
+                array3(py, e.observations(), [b, n, o])?,
+                self.per_world(py, e.rewards(), true)?,
+                self.per_world(py, e.terminated(), false)?,
+                self.per_world(py, e.truncated(), false)?,
+                self.per_world(py, e.collisions(), true)?,
+                self.per_world(py, e.clearances(), true)?,
+                self.per_world(py, e.arrivals(), true)?,
+                last,
+            )
+                .into_pyobject(py)
+        })
     }
 
     /// What the control law commands (B, N, D) m/s² at every world's current state, as a run decides

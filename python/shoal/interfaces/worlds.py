@@ -129,12 +129,10 @@ class Worlds:
 
     def step(self, actions: np.ndarray) -> Step:
         """One action per AUV of every world: accelerations (B, N, D) in m/s², finite."""
-        self.core.step(np.ascontiguousarray(actions, dtype=np.float64))
-        out = self.core.outcome()
-        observations = self.core.observations()
-        ended = out["terminated"].any() or out["truncated"].any()
-        final = self.core.final_observations() if ended else None
-        return Step(observations=observations, ended_observations=final, **out)
+        (observations, rewards, terminated, truncated, collisions, clearances, arrivals,
+         final) = self.core.step(np.ascontiguousarray(actions, dtype=np.float64))
+        return Step(observations=observations, rewards=rewards, terminated=terminated, truncated=truncated,
+                    collisions=collisions, clearances=clearances, arrivals=arrivals, ended_observations=final)
 
     def law_actions(self) -> np.ndarray:
         """What the scenario's control law commands (B, N, D) in m/s² at every world's current state, as
