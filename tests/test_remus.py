@@ -338,3 +338,34 @@ def test_remus_fleet_from_rest_through_a_strait_gets_going_and_arrives():
     assert m["collisions"] == 0, m["collision_events"][:2]
     assert m["min_clearance_m"] >= m["required_clearance_m"]
     assert all(e["ended_s"] is not None for e in m["stall_events"]), m["stall_events"]
+
+
+# Three REMUSes at 0.6-1.2 m/s, headed anywhere, each sent through the others' starts (two of the 117
+# random worlds of this kind in which a pair met under way, the law turning them toward each other).
+MEETINGS = {
+    "three-meet-a": {"positions": [[-1.83, -12.08], [-13.07, -10.35], [9.22, -8.92]],
+                     "velocities": [[1.03, -0.12], [-0.64, -0.4], [0.7, -0.96]],
+                     "goals": [[4.78, 26.77], [23.63, 13.19], [-26.75, 6.49]]},
+    "three-meet-b": {"positions": [[-22.08, -6.23], [10.77, 15.11], [-7.42, -12.68]],
+                     "velocities": [[0.0, -0.8], [-1.16, -0.32], [0.07, -1.08]],
+                     "goals": [[39.08, 11.91], [-26.09, -22.65], [5.68, 19.9]]},
+}
+
+
+@pytest.mark.parametrize("name", sorted(MEETINGS))
+def test_remus_vehicles_meeting_under_way_keep_their_separation(name):
+    """A REMUS answers its command a lag after it (the propeller's T_n = 1 s), so its barrier h follows
+    ḣ = −γh(t − T), which crosses h = 0 for γT > 1/e: with the barrier gain of 1/s these pairs, braking
+    only once h was nearly used up, came within 1.39 m and 1.40 m (against 1.6 m) as they met. With the
+    pair and obstacle barriers' gain held to 1/(e·T) every pair keeps its separation and all arrive."""
+    agents = MEETINGS[name]
+    data = {"name": name, "dim": 2, "obstacles": [],
+            "integrator": {"dt": 0.02, "duration": 150.0, "record_every": 500},
+            "target": {"position": agents["goals"][0], "safe_radius": 3.0},
+            "agents": agents, "vehicle": {"type": "remus100", "hull_radius": 0.8},
+            "controller": {"terms": [{"type": "gamma_agent", "c1_gamma": 0.2, "c2_gamma": 0.15}]},
+            "safety": {"filter": {}}}
+    m = shoal.simulate(shoal.Scenario.from_dict(data)).metrics
+    assert m["collisions"] == 0, m["collision_events"][:2]
+    assert m["min_separation_m"] >= m["required_separation_m"]
+    assert m["all_arrived"], m["arrival_time_s"]

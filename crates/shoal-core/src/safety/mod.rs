@@ -362,6 +362,9 @@ pub struct Filter {
     /// 1/α (s²/m), for the bounds that take no division.
     inverse_braking: f64,
     gain: f64,
+    /// The gain (1/s) of the pair and fixed-obstacle barriers: γ, at most 1/(e·lag) for a vehicle
+    /// whose braking starts a lag after its command (see [`Filter::new`]).
+    barrier_gain: f64,
     lookahead: f64,
     turn: f64,
     /// What the vehicle can do.
@@ -409,6 +412,13 @@ impl Filter {
             braking: f.braking,
             inverse_braking: 1.0 / f.braking,
             gain: f.gain,
+            // A vehicle that answers a lag T after its command follows ḣ = −γh(t − T), not ḣ = −γh:
+            // that approaches h = 0 without crossing it only for γT ≤ 1/e.
+            barrier_gain: if vehicle.lag > 0.0 {
+                f.gain.min(1.0 / (std::f64::consts::E * vehicle.lag))
+            } else {
+                f.gain
+            },
             lookahead,
             turn: f.turn,
             cruise: f.cruise.unwrap_or(f64::INFINITY),
@@ -591,7 +601,7 @@ impl Filter {
         };
         // ḣ if both braked: the closing rate at the closest approach, ≥ 0.
         let braking_rate = n.dot(mine.velocity(tau) - theirs.velocity(tau));
-        let slack = 0.5 * (self.gain * (d - required) + braking_rate);
+        let slack = 0.5 * (self.barrier_gain * (d - required) + braking_rate);
         self.half_space(mine.sensitivity(tau, n), n, braking, slack)
     }
 
@@ -626,7 +636,7 @@ impl Filter {
         }
         // ḣ if it braked: how fast the rest of its path's closest point moves away, ≥ 0.
         let braking_rate = (1.0 - t) * near.normal.dot(p);
-        let slack = self.gain * (near.delta - clearance) + braking_rate;
+        let slack = self.barrier_gain * (near.delta - clearance) + braking_rate;
         let a = mine.sensitivity(f64::INFINITY, near.normal) * t;
         self.half_space(a, near.normal, braking, slack)
     }
@@ -772,7 +782,7 @@ impl Filter {
         let idle_beyond = 4.0
             * (wanted.norm() + self.braking)
             * (speed / self.braking + self.vehicle.lag + 0.5 * self.dt)
-            / self.gain;
+            / self.barrier_gain;
         let acts_within = idle_beyond.min(self.activation);
         let paths = (Moving::new(ground), both.then(|| Moving::new(turning)));
         // What bounds both paths' first test at once.

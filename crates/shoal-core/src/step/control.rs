@@ -112,7 +112,7 @@ pub fn decide_swarm<const D: usize>(
             rest,
             loiter,
         };
-        *ui = super::filter::one(w, obstacles, &seen, water, own, i, wanted, constraints).0;
+        *ui = super::filter::one(w, obstacles, &seen, water, own, &[], i, wanted, constraints).0;
     });
     u
 }

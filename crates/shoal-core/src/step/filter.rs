@@ -5,7 +5,7 @@
 
 use super::{Percepts, Work};
 use crate::current::Current;
-use crate::dynamics::{filter_velocities, heading_of};
+use crate::dynamics::{filter_velocities, heading_of, Vehicle};
 use crate::lp::HalfSpace;
 use crate::metrics::Metrics;
 use crate::obstacles::Obstacle;
@@ -37,6 +37,12 @@ pub(super) fn run<const D: usize>(
     let (heading, body) = (&s.heading, &s.body);
     // With drifting navigation the filter reckons from each AUV's estimate.
     let s_nav_free = s.navigation.is_none();
+    // A REMUS's neighbours are reckoned along their references' headings too (see `seen_turning`).
+    let turning: &[Vector<D>] = if s_nav_free && matches!(w.vehicle, Vehicle::Remus100(_)) {
+        command
+    } else {
+        &[]
+    };
     let (s_q, goals, ring) = (&s.q, &s.goals, ring(w, s.q.len()));
     parallel::for_each_pair_mut_init(
         &mut s.u,
@@ -52,7 +58,17 @@ pub(super) fn run<const D: usize>(
                 rest,
                 loiter,
             };
-            (*ui, *what) = one(w, obstacles, &seen, water, own, i, *ui, constraints);
+            (*ui, *what) = one(
+                w,
+                obstacles,
+                &seen,
+                water,
+                own,
+                turning,
+                i,
+                *ui,
+                constraints,
+            );
         },
     );
     m.observe_filter(&interventions);
@@ -143,6 +159,7 @@ pub(super) fn one<const D: usize>(
     seen: &Percepts<'_, D>,
     water: Water<'_, D>,
     own: Command<D>,
+    turning: &[Vector<D>],
     i: usize,
     wanted: Vector<D>,
     constraints: &mut Vec<HalfSpace<D>>,
@@ -165,7 +182,7 @@ pub(super) fn one<const D: usize>(
         .near(me.q)
         .iter()
         .map(|&k| &obstacles[k as usize]);
-    let neighbours = seen.seen(i).map(|j| water.over_ground(j));
+    let neighbours = seen.seen_turning(i, turning).map(|j| water.over_ground(j));
     filter.filter(&me, wanted, neighbours, near, constraints)
 }
 

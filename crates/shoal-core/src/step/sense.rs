@@ -204,4 +204,35 @@ impl<'a, const D: usize> Percepts<'a, D> {
         });
         listed.chain(heard.iter().copied())
     }
+
+    /// As [`Self::seen`], each listed neighbour j also as it moves along its guidance's heading at its
+    /// own speed (`commanded[j]`, a REMUS's reference velocity, m/s, which its hull is still turning
+    /// to) where that differs: the pair's barriers then hold for every course either of the two may
+    /// take between hull and reference, the same in both AUVs' programs. None `commanded` (empty):
+    /// as [`Self::seen`]; a neighbour heard keeps what was heard of it.
+    pub fn seen_turning(
+        &self,
+        i: usize,
+        commanded: &'a [Vector<D>],
+    ) -> impl Iterator<Item = Seen<D>> + '_ {
+        let (listed, heard): (&[u32], &[Seen<D>]) = match &self.neighbours {
+            Known::Lists { lists, .. } => (lists.of(i), &[]),
+            Known::Heard(heard) => (&[], &heard.seen[heard.range(i)]),
+        };
+        let listed = listed.iter().flat_map(move |&j| {
+            let j = j as usize;
+            let (q, p) = (self.q[j], self.p[j]);
+            let uncertainty = self.uncertainty(j);
+            let turning = commanded
+                .get(j)
+                .map(|c| c.unit_or_zero() * p.norm())
+                .filter(|t| (*t - p).norm() > 1e-9 * (1.0 + p.norm()));
+            std::iter::once(Seen { q, p, uncertainty }).chain(turning.map(|p| Seen {
+                q,
+                p,
+                uncertainty,
+            }))
+        });
+        listed.chain(heard.iter().copied())
+    }
 }
