@@ -236,3 +236,31 @@ impl<'a, const D: usize> Percepts<'a, D> {
         listed.chain(heard.iter().copied())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbors::Neighbours;
+
+    #[test]
+    fn a_neighbour_still_turning_to_its_reference_is_seen_along_both_courses() {
+        let q = [Vector([0.0, 0.0]), Vector([5.0, 0.0]), Vector([0.0, 5.0])];
+        let p = [Vector([1.0, 0.0]), Vector([0.0, 0.8]), Vector([0.5, 0.0])];
+        // AUV 1's reference has turned a quarter turn (and slowed); AUV 2's lies along its hull's course.
+        let commanded = [Vector([1.0, 0.0]), Vector([-0.5, 0.0]), Vector([0.9, 0.0])];
+        let lists = Neighbours::brute_force(&q, 10.0);
+        let seen = Percepts::truth(&q, &p, &lists, None);
+        let got: Vec<_> = seen
+            .seen_turning(0, &commanded)
+            .map(|s| (s.q, s.p))
+            .collect();
+        // AUV 1 along its hull and along its reference's heading at its own speed; AUV 2 once.
+        assert_eq!(
+            got,
+            [(q[1], p[1]), (q[1], Vector([-0.8, 0.0])), (q[2], p[2])]
+        );
+        let plain: Vec<_> = seen.seen_turning(0, &[]).map(|s| (s.q, s.p)).collect();
+        let seen_alone: Vec<_> = seen.seen(0).map(|s| (s.q, s.p)).collect();
+        assert_eq!(plain, seen_alone);
+    }
+}
