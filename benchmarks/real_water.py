@@ -11,7 +11,9 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
 - *field*: 4 to 8 discs (3 to 8 m in radius) scattered along the way, none within 15 m of a start, of the
   target's safe area or of another disc: a way always exists;
 - *strait*: a wall 8 m thick and 400 m long across the way half-way, with one gap of 25 to 50 m placed at
-  random within 60 m of the straight line.
+  random within 60 m of the straight line;
+- *current*: the field in a uniform current of 0.1 to 0.5 of the REMUS's top speed (1.569 m/s), across the
+  way, with it or against it (the seed mod 3), so that every AUV must also hold at its goal against it.
 
 **Currents** (``tests/test_water.py``'s worlds: 6 AUVs from rest across a row of 8 discs to a target
 120 m away, the paper's law, 600 s: long enough to make good 0.4 m/s against the current): double integrators (2 m/s, 1 m/s²) and surge-yaw vehicles (2 m/s,
@@ -97,6 +99,26 @@ def remus_world(kind: str, n: int, seed: int) -> dict:
     data["integrator"] |= {"duration": 2000.0, "record_every": 1000}
     data["provenance"] = {}
     return data
+
+
+#: The REMUS current worlds' directions, relative to the way (rad), one per seed in turn.
+REMUS_CURRENTS = {"across": 0.5 * math.pi, "with": 0.0, "against": math.pi}
+REMUS_TOP = 1.569  # m/s, the REMUS 100's steady speed at full revolutions (docs/vehicles.md)
+
+
+def remus_current_world(n: int, seed: int) -> tuple[str, dict]:
+    """A REMUS fleet's *field* world in a uniform current: across, with or against the way (seed mod 3;
+    across alternates its side), of 0.1 to 0.5 of the top speed (at random); its direction's name and
+    the scenario data."""
+    data = remus_world("field", n, seed)
+    rng = np.random.default_rng([seed, n, 2])
+    direction = list(REMUS_CURRENTS)[seed % 3]
+    way = np.subtract(data["target"]["position"], grid(n).mean(axis=0))
+    angle = math.atan2(way[1], way[0]) + REMUS_CURRENTS[direction] * (-1.0 if seed % 6 == 3 else 1.0)
+    speed = float(rng.uniform(0.1, 0.5)) * REMUS_TOP
+    data["current"] = {"type": "uniform", "velocity": [speed * math.cos(angle), speed * math.sin(angle)]}
+    data["name"] = f"remus-current-{direction}-{n}-{seed}"
+    return direction, data
 
 
 VEHICLES = {
@@ -190,7 +212,8 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 50])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     parser.add_argument("--first-seed", type=int, default=0, help="the REMUS worlds' first seed")
-    parser.add_argument("--kinds", nargs="+", default=["field", "strait"], choices=["field", "strait"])
+    parser.add_argument("--kinds", nargs="+", default=["field", "strait", "current"],
+                        choices=["field", "strait", "current"], help="current: the field in a current")
     parser.add_argument("--cost-only", action="store_true")
     parser.add_argument("--no-cost", action="store_true", help="skip the cost at 10^3")
     args = parser.parse_args()
@@ -208,11 +231,15 @@ def main() -> None:
         for kind in args.kinds:
             for n in args.sizes:
                 for seed in range(args.first_seed, args.first_seed + args.seeds):
-                    data = remus_world(kind, n, seed)
+                    if kind == "current":
+                        direction, data = remus_current_world(n, seed)
+                        label = f"REMUS field, current {direction}, N = {n}"
+                    else:
+                        data, label = remus_world(kind, n, seed), f"REMUS {kind}, N = {n}"
                     for method in args.methods:
                         m = flown(data, method)
-                        report_failures(f"REMUS {kind} N={n} seed {seed}, {method}", m)
-                        rows[(f"REMUS {kind}, N = {n}", method)].append(m)
+                        report_failures(f"{data['name']}, {method}", m)
+                        rows[(label, method)].append(m)
         table("REMUS 100 fleets", rows)
     if not args.no_cost:
         cost()

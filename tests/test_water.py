@@ -124,3 +124,36 @@ def test_in_a_cross_current_of_0_8_top_speed_the_filtered_fleet_arrives_and_hold
     assert m["arrived"] == m["n_agents"]
     final = np.asarray(run.positions)[-1]
     assert np.all(np.linalg.norm(final - [120.0, 0.0], axis=1) <= 12.0)
+
+
+def remus_fleet(current: list[float], n: int = 4, duration: float = 900.0) -> Scenario:
+    """`n` REMUS 100s from rest on a 7 m grid, through the filter along a planned way to a target 200 m off,
+    in a uniform current (the defaults otherwise)."""
+    return Scenario.from_dict({
+        "name": "remus-water", "target": {"position": [200.0, 0.0]},
+        "agents": {"grid": {"origin": [0.0, 0.0], "count": n}},
+        "vehicle": {"type": "remus100"}, "current": {"type": "uniform", "velocity": current},
+        "safety": {"filter": {}}, "guidance": {}, "integrator": {"duration": duration, "record_every": 50},
+    })
+
+
+def test_a_remus_at_rest_in_a_head_current_it_can_beat_makes_way_against_it():
+    """A REMUS starts at rest in the water, so the current carries it backwards over the ground. Its
+    steerage way is through the water: reckoned over the ground (0.47 m/s astern, below the 0.5 m/s), it
+    was sent "ahead" along its drift, which its box (ahead along its heading only) cut to nothing, and
+    every AUV drifted off at zero command (0 of 8 in, stalled since t = 0)."""
+    run = simulate(remus_fleet([-0.47, 0.0]))  # 0.3 of its 1.569 m/s top speed
+    m = run.metrics
+    assert m["arrived"] == m["n_agents"] and m["collisions"] == 0, (m["arrived"], m["collision_events"][:2])
+    assert np.min(np.asarray(run.positions)[:, :, 0]) > -30.0  # it never drifted far back
+
+
+def test_a_remus_fleet_holds_at_its_goal_against_a_cross_current():
+    """Loitering on its ring at 0.5 m/s over the ground, a REMUS swept along with a 0.47 m/s current swam
+    at 0.03 m/s through the water, lost its steerage way and was carried off (0 of 8 in at the end).
+    The ring now runs fast enough in a current that the water never leaves it below steerage way."""
+    run = simulate(remus_fleet([0.0, 0.47], n=6, duration=1200.0))
+    m = run.metrics
+    final = np.asarray(run.positions)[-1]
+    assert m["arrived"] == m["n_agents"]
+    assert np.all(np.linalg.norm(final - [200.0, 0.0], axis=1) <= run.scenario.target.safe_radius)

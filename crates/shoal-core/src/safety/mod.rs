@@ -234,6 +234,22 @@ impl<const D: usize> Own<D> {
         (v, speed, course)
     }
 
+    /// Its velocity the command acts on through the water: that velocity's speed (m/s) and course (a
+    /// unit vector; along its heading at rest). Its fins steer it through the water, so its steerage
+    /// way is reckoned here, not over the ground: one at rest in a current drifts with it, pointed
+    /// wherever it is pointed.
+    fn through_water(&self) -> (f64, Vector<D>) {
+        let speed = self.command.norm();
+        let course = if speed > 0.0 {
+            self.command * (1.0 / speed)
+        } else {
+            let mut h = Vector::ZERO;
+            (h.0[0], h.0[1]) = (self.heading.cos(), self.heading.sin());
+            h
+        };
+        (speed, course)
+    }
+
     /// The speed (m/s) of the velocity its command acts on along its heading: < 0 backing.
     fn ahead(&self) -> f64 {
         self.command.0[0] * self.heading.cos() + self.command.0[1] * self.heading.sin()
@@ -253,6 +269,9 @@ pub struct Ring {
     /// Radius (m), speed (m/s, over the ground) and how many slots.
     pub radius: f64,
     pub speed: f64,
+    /// The speed (m/s) at which a vehicle closes on its slot: the ring's, or its loiter speed where
+    /// the ring stands still (in a current).
+    pub close: f64,
     pub count: usize,
     /// How far beyond the ring (m) a joining vehicle counts as outside it (the separation kept), and
     /// the farthest from the centre (m) it circles while it waits for its slot (the safe area's edge
@@ -278,6 +297,7 @@ impl Ring {
         let rate = self.speed / self.radius;
         let angle = std::f64::consts::TAU * (index % self.count) as f64 / self.count as f64
             + (rate * t) % std::f64::consts::TAU;
+        let closing = self.close / self.radius;
         let (sin, cos) = angle.sin_cos();
         let (mut slot, mut v) = (centre, Vector::ZERO);
         slot.0[0] += self.radius * cos;
@@ -285,9 +305,9 @@ impl Ring {
         (v.0[0], v.0[1]) = (-self.speed * sin, self.speed * cos);
         let mut aim = self
             .join(centre, q, angle, most)
-            .unwrap_or_else(|| v + (slot - q) * rate);
+            .unwrap_or_else(|| v + (slot - q) * closing);
         if D == 3 {
-            aim.0[2] = aim.0[2].clamp(-self.speed, self.speed);
+            aim.0[2] = aim.0[2].clamp(-self.close, self.close);
         }
         let speed = aim.norm();
         if speed > most {
@@ -322,7 +342,8 @@ impl Ring {
         const ALONG: f64 = 2.0;
         let (x, y) = (q.0[0] - centre.0[0], q.0[1] - centre.0[1]);
         let r = x.hypot(y);
-        if r <= self.radius + 0.25 * self.lane {
+        // A ring that stands still is joined straight: its slots do not come round.
+        if r <= self.radius + 0.25 * self.lane || self.speed <= 0.0 {
             return None;
         }
         let off = (angle - y.atan2(x) + PI).rem_euclid(TAU) - PI;
@@ -437,22 +458,48 @@ impl Filter {
     }
 
     /// The ring on which `count` vehicles that cannot rest loiter once arrived, in a safe area of radius
-    /// `room` (m), when the filter holds them there; None for a vehicle that can rest, without `hold`,
-    /// or when the ring (with the separation kept beyond it) does not fit in the safe area.
-    pub fn ring(&self, count: usize, room: f64) -> Option<Ring> {
+    /// `room` (m), in a current of speed `drift` (m/s) at the goal, when the filter holds them there;
+    /// None for a vehicle that can rest, without `hold`, or when the ring (with the separation kept
+    /// beyond it) does not fit in the safe area.
+    pub fn ring(&self, count: usize, room: f64, drift: f64) -> Option<Ring> {
         let h = self.vehicle.heading.as_ref()?;
         if !self.hold || h.loiter <= 0.0 || h.radius <= 0.0 || count == 0 {
             return None;
         }
-        let speed = h.loiter.min(self.cruise);
-        let radius = self.ring_radius(h, speed, count, room);
+        let speed = self.ring_speed(h.loiter, drift);
+        let close = if speed > 0.0 { speed } else { h.loiter };
+        let radius = self.ring_radius(h, close, count, room);
         (radius + self.separation <= room).then_some(Ring {
             radius,
             speed,
+            close,
             count,
             lane: self.separation,
             outer: room - self.separation,
         })
+    }
+
+    /// The ring's speed over the ground (m/s) in a current of speed `c` (m/s) for a vehicle whose fins
+    /// steer it from `loiter` (m/s) through the water: in still water its loiter speed (within the
+    /// cruise speed). In a current a vehicle on the ring swims at |s t̂ − c|, between |s − c| and s + c
+    /// through the water: at s = loiter + c it never falls below its steerage way (at loiter speed over
+    /// the ground, swept along with the water it lost it and was carried off its goal), if s + c leaves
+    /// a tenth of its top speed to spare; in a current of at least its loiter speed the ring stands
+    /// still (s = 0: each holds its slot swimming into the current at c); between, as fast as the top
+    /// speed allows.
+    fn ring_speed(&self, loiter: f64, c: f64) -> f64 {
+        let still = loiter.min(self.cruise);
+        if c <= 0.0 {
+            return still;
+        }
+        let top = 0.9 * self.vehicle.v_max.unwrap_or(f64::INFINITY);
+        if loiter + 2.0 * c <= top {
+            loiter + c
+        } else if c >= loiter {
+            0.0
+        } else {
+            (top - c).max(still)
+        }
     }
 
     /// The radius (m) of the ring on which `count` vehicles with limits `h` loiter at `speed` (m/s) in
@@ -880,12 +927,19 @@ impl Filter {
         }
         if let Some(aim) = me.loiter {
             // Loitering: it keeps its speed at the ring's along its course (never losing steerage way)
-            // and turns toward the ring's flow.
+            // and turns toward the ring's flow. Its fins steer it through the water: in a current its
+            // speed, course and steerage way are reckoned there (the ring's velocity less the current).
+            let floor = self.vehicle.heading.map_or(0.0, |h| h.loiter);
+            if me.drift != Vector::ZERO {
+                let (speed, course) = me.through_water();
+                let (aim, v) = (aim - me.drift, me.command);
+                let turn = aim - v;
+                let across = turn - course * turn.dot(course);
+                return (course * (aim.norm().max(floor) - speed) + across) * self.gain;
+            }
             let turn = aim - v;
             let across = turn - course * turn.dot(course);
-            let ring_speed = aim
-                .norm()
-                .max(self.vehicle.heading.map_or(0.0, |h| h.loiter));
+            let ring_speed = aim.norm().max(floor);
             return (course * (ring_speed - speed) + across) * self.gain;
         }
         let along = wanted.dot(course);
@@ -918,7 +972,7 @@ impl Filter {
         if h.radius <= 0.0 || me.loiter.is_some() || (self.hold && me.rest <= 0.0) {
             return None;
         }
-        let (_, mut speed, mut course) = me.course();
+        let (mut speed, mut course) = me.through_water();
         if me.ahead() < 0.0 {
             // Backing: ahead is along its heading, its speed that way below zero.
             let mut heading = Vector::ZERO;

@@ -80,7 +80,13 @@ pub(super) fn resting_radius<const D: usize>(w: &World<D>) -> f64 {
 
 /// The ring on which a swarm of `count` vehicles that cannot rest loiters once arrived (see [`Ring`]).
 pub(super) fn ring<const D: usize>(w: &World<D>, count: usize) -> Option<Ring> {
-    w.filter.as_ref()?.ring(count, w.safe_radius)
+    // The current at the target at the start: the ring's speed never changes, so its slots keep their
+    // spacing.
+    let drift = w
+        .current
+        .as_ref()
+        .map_or(0.0, |c| c.velocity(w.law.target(), 0.0).norm());
+    w.filter.as_ref()?.ring(count, w.safe_radius, drift)
 }
 
 /// How far an AUV at `q` (m) is from where it may rest near its `goal`, and, with a `ring`, the
@@ -103,7 +109,11 @@ pub(super) fn arrival<const D: usize>(
     let d = (q - goal).norm();
     match ring {
         Some(r) if d <= w.safe_radius => {
-            let most = w.filter.as_ref().map_or(r.speed, |f| f.cruise_speed());
+            // No slower than the ring itself (in a current it runs faster than the cruise speed).
+            let most = w
+                .filter
+                .as_ref()
+                .map_or(r.speed, |f| f.cruise_speed().max(r.speed));
             (0.0, Some(r.aim(goal, q, i, t, most)))
         }
         Some(_) => (f64::INFINITY, None),
