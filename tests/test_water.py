@@ -157,3 +157,18 @@ def test_a_remus_fleet_holds_at_its_goal_against_a_cross_current():
     final = np.asarray(run.positions)[-1]
     assert m["arrived"] == m["n_agents"]
     assert np.all(np.linalg.norm(final - [200.0, 0.0], axis=1) <= run.scenario.target.safe_radius)
+
+
+def test_a_remus_s_time_against_a_current_is_reckoned_at_the_cruise_speed_it_flies():
+    """Through the filter a REMUS makes good at most its cruise speed over the ground (0.925 m/s on a 7 m
+    grid), not the 1.1 m/s its top speed would make good against 0.47 m/s: 200 m take 216 s, not 182 s,
+    so a run of 200 s is said to be too short before it flies (it was not)."""
+    scenario = remus_fleet([-0.47, 0.0], n=2, duration=200.0)
+    headway = scenario.compiled.headway(scenario.initial_state()[0])
+    assert headway["cruise_m_s"] == pytest.approx(0.925, abs=0.001)
+    assert np.all(np.asarray(headway["time_s"]) > 200.0)
+    with pytest.raises(CurrentWarning, match="cruise speed of 0.925 m/s"):
+        from shoal.running.driver import check_current
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", CurrentWarning)
+            check_current(scenario)

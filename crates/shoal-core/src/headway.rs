@@ -11,7 +11,9 @@
 //!
 //! Where s ≤ 0 the current sweeps the vehicle off its way whatever it does: it has no headway. The
 //! time to fly the way at that best speed, the current read where and when the vehicle would be
-//! (a gridded current changes in time), is a lower bound on its arrival. In a uniform current the
+//! (a gridded current changes in time), is a lower bound on its arrival; for a vehicle the safety
+//! filter governs (a REMUS: its cruise speed over the ground, docs/safety.md) that speed is at most the
+//! governor's, which it flies at. In a uniform current the
 //! straight line decides exactly: every place the vehicle can reach in time T is within VT of where the
 //! water carries it, so the goal can be reached at all only if s > 0 along the straight line to it.
 //! Without a current, or for a vehicle without a top speed, every way has headway.
@@ -38,8 +40,8 @@ pub struct HeadwayReport {
     /// The current's speed there (m/s).
     #[serde(rename = "current_m_s")]
     pub current: Vec<f64>,
-    /// The time (s) its way takes at the best speed made good: a lower bound on its arrival (+∞ where
-    /// it has no headway).
+    /// The time (s) its way takes at the best speed made good, within the cruise speed: a lower bound
+    /// on its arrival (+∞ where it has no headway).
     #[serde(rename = "time_s")]
     pub time: Vec<f64>,
     /// Whether the goal cannot be reached at all, whatever the way: in a uniform current, no headway
@@ -48,6 +50,9 @@ pub struct HeadwayReport {
     /// The vehicle's top speed through the water (m/s), if it has one.
     #[serde(rename = "top_speed_m_s")]
     pub top_speed: Option<f64>,
+    /// The speed over the ground (m/s) the safety filter governs the vehicle to on its way, if any.
+    #[serde(rename = "cruise_m_s")]
+    pub cruise: Option<f64>,
 }
 
 /// The best speed (m/s) made good along unit direction `d` in current `c` (m/s) at top speed `v` (m/s).
@@ -63,7 +68,14 @@ pub fn made_good<const D: usize>(d: Vector<D>, c: Vector<D>, v: f64) -> f64 {
 
 /// The headway of every AUV starting at `q` (m) in `world`, its current read from t = 0.
 pub fn headway<const D: usize>(world: &World<D>, q: &[Vector<D>]) -> HeadwayReport {
-    let top = world.vehicle.capability(D).v_max;
+    let capability = world.vehicle.capability(D);
+    let top = capability.v_max;
+    let cruise = world
+        .filter
+        .as_ref()
+        .filter(|_| capability.heading.is_some())
+        .map(|f| f.cruise_speed())
+        .filter(|v| v.is_finite());
     let n = q.len();
     let mut report = HeadwayReport {
         made_good: vec![f64::INFINITY; n],
@@ -72,6 +84,7 @@ pub fn headway<const D: usize>(world: &World<D>, q: &[Vector<D>]) -> HeadwayRepo
         time: vec![f64::NAN; n],
         no_way: vec![false; n],
         top_speed: top,
+        cruise,
     };
     let (Some(current), Some(v)) = (&world.current, top) else {
         return report;
@@ -90,7 +103,7 @@ pub fn headway<const D: usize>(world: &World<D>, q: &[Vector<D>]) -> HeadwayRepo
             .as_ref()
             .and_then(|p| p.path(start))
             .unwrap_or_else(|| vec![start, goal]);
-        let (least, at, speed, time) = fly(&way, current, v);
+        let (least, at, speed, time) = fly(&way, current, v, cruise.unwrap_or(f64::INFINITY));
         report.made_good[i] = least;
         report.at[i] = at.0.to_vec();
         report.current[i] = speed;
@@ -106,11 +119,13 @@ pub fn headway<const D: usize>(world: &World<D>, q: &[Vector<D>]) -> HeadwayRepo
 }
 
 /// Along the polyline `way` (m) in `current`, at top speed `v` (m/s): the least speed made good (m/s),
-/// where (m), the current's speed there (m/s), and the time (s) the way takes at the best speed.
+/// where (m), the current's speed there (m/s), and the time (s) the way takes at the best speed, within
+/// `cruise` (m/s over the ground).
 fn fly<const D: usize>(
     way: &[Vector<D>],
     current: &Current<D>,
     v: f64,
+    cruise: f64,
 ) -> (f64, Vector<D>, f64, f64) {
     let mut least = (f64::INFINITY, way[0], 0.0);
     let mut t: f64 = 0.0;
@@ -130,7 +145,11 @@ fn fly<const D: usize>(
             if s < least.0 {
                 least = (s, at, c.norm());
             }
-            t = if s > 0.0 { t + ds / s } else { f64::INFINITY };
+            t = if s > 0.0 {
+                t + ds / s.min(cruise)
+            } else {
+                f64::INFINITY
+            };
         }
     }
     (least.0, least.1, least.2, t)

@@ -111,9 +111,14 @@ def check_current(scenario: Scenario) -> dict[str, Any] | None:
                       CurrentWarning, stacklevel=3)
     elif np.any(time > duration):
         i = int(np.argmax(time))
+        cruise = headway.get("cruise_m_s")
+        # A governed vehicle (a REMUS through the filter) makes good no more than its cruise speed.
+        speed = (f"the best speed they can make good, within the filter's cruise speed of {cruise:.3g} m/s over the "
+                 f"ground" if cruise is not None else "the best speed they can make good")
         warnings.warn(f"{scenario.name}: in the current {int(np.sum(time > duration))} of {len(time)} AUVs need longer "
-                      f"than the run ({duration:g} s) to fly their way at the best speed they can make good (AUV {i}: "
-                      f"{time[i]:.4g} s)", CurrentWarning, stacklevel=3)
+                      f"than the run ({duration:g} s) to fly their way at {speed} (AUV {i}: {time[i]:.4g} s; "
+                      f"{made_good[i]:.3g} m/s at its slowest, against {headway['current_m_s'][i]:.3g} m/s at a top "
+                      f"speed of {headway['top_speed_m_s']:.3g} m/s)", CurrentWarning, stacklevel=3)
     return headway
 
 
