@@ -442,6 +442,9 @@ def test_a_torpedo_s_box_is_its_surge_and_turn_limits():
     remus = Scenario.load("paper-remus").vehicle_capability
     assert remus["braking"] == 0.1 and remus["lag"] == 1.0
     assert remus["heading"]["radius"] == pytest.approx(remus["v_max"] / 0.3) and 1.5 < remus["v_max"] < 1.6
+    # Below its steerage way it may back, at up to its reference's speed astern; a surge-yaw vehicle never.
+    assert remus["heading"]["astern"] == 0.3 and remus["heading"]["loiter"] == 0.5
+    assert torpedo["heading"]["astern"] == 0.0 and torpedo["heading"]["steerage"] == 0.0
 
 
 def test_a_dense_fast_swarm_s_crossings_between_steps_are_all_counted():

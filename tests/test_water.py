@@ -124,3 +124,28 @@ def test_in_a_cross_current_of_0_8_top_speed_the_filtered_fleet_arrives_and_hold
     assert m["arrived"] == m["n_agents"]
     final = np.asarray(run.positions)[-1]
     assert np.all(np.linalg.norm(final - [120.0, 0.0], axis=1) <= 12.0)
+
+
+def test_a_surge_yaw_fleet_held_at_its_goal_comes_in_whole():
+    """Held at its goal (the default), a surge-yaw fleet in still water is slowed only to what stops it at
+    the goal, and the law places it there: every AUV in. (Braked to rest wherever each first came within
+    the resting region, 6 m, the first two stayed at its edge and the lattice held the rest outside the
+    12 m safe area: 4 of 6 in.)"""
+    scenario = field("surge_yaw", [0.0, 0.0], 0).with_changes(obstacles=[], **{"integrator.duration": 200.0})
+    run = simulate(scenario)
+    m = run.metrics
+    assert m["collisions"] == 0 and m["in_at_end"] == 6, m["in_at_end"]
+    speed = np.linalg.norm(np.asarray(run.velocities)[-1], axis=1)
+    assert speed.max() < 0.05  # come to rest
+
+
+def test_a_surge_yaw_vehicle_facing_the_current_is_not_held_off_the_discs_downstream():
+    """A current across the way at 0.8 of the top speed: a surge-yaw AUV holding station faces it, and
+    would stop over the ground without turning, so the water carries its stopping path on only for the
+    turn it lacks to face the current. (Carried on for half a turn whatever its heading, 10 m, the fleet
+    was held 4–12 m up-current of the discs it had to pass: 0 of 6 in.)"""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CurrentWarning)
+        m = simulate(field("surge_yaw", [0.0, -1.6], 29).with_changes(**{"integrator.duration": 300.0})).metrics
+    assert m["collisions"] == 0, m["collision_events"][:3]
+    assert m["in_at_end"] == 6, m["in_at_end"]

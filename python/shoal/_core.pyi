@@ -83,7 +83,8 @@ class Controller:
 def vehicle_capability(vehicle_json: str, dim: int, v_max: float | None = None) -> dict[str, Any]:
     """What a vehicle table (JSON) with the world's speed limit v_max can do: ``braking`` and ``a_max``
     (m/s², None for none), ``v_max`` (m/s or None), ``lag`` (s) and ``heading`` (None for a point mass,
-    else ``surge`` (m/s²), ``turn_rate`` (rad/s), ``radius`` (m), ``climb`` (m/s²), ``climb_rate`` (m/s)).
+    else ``surge`` (m/s²), ``turn_rate`` (rad/s), ``radius`` (m), ``steerage`` and ``loiter`` (m/s),
+    ``climb`` (m/s²), ``climb_rate`` (m/s) and ``astern`` (m/s: the speed it may back at, 0: never)).
     Raises ParameterError on a bad vehicle."""
 
 def neighbour_lists(q: np.ndarray, r: float, brute_force: bool = False) -> list[list[int]]:

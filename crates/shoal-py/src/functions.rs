@@ -47,7 +47,8 @@ pub fn neighbour_lists(
 /// What the vehicle `vehicle_json` (a `[vehicle]` table in the engine's form) of dimension `dim`, with
 /// the world's own speed limit `v_max` (m/s), can do (shoal-core's `Capability`): a dict of `braking`
 /// and `a_max` (m/s², None for none), `v_max` (m/s or None), `lag` (s) and `heading` (None for a point
-/// mass, else `surge` (m/s²), `turn_rate` (rad/s), `radius` (m), `climb` (m/s²), `climb_rate` (m/s)).
+/// mass, else `surge` (m/s²), `turn_rate` (rad/s), `radius` (m), `steerage` and `loiter` (m/s),
+/// `climb` (m/s²), `climb_rate` (m/s) and `astern` (m/s, the speed it may back at; 0: never)).
 /// The scenario layer takes its defaults from it (the safety filter's, ORCA's top speed).
 #[pyfunction]
 #[pyo3(signature = (vehicle_json, dim, v_max = None))]
@@ -74,8 +75,11 @@ pub fn vehicle_capability<'py>(
             heading.set_item("surge", h.surge)?;
             heading.set_item("turn_rate", h.turn_rate)?;
             heading.set_item("radius", h.radius)?;
+            heading.set_item("steerage", h.steerage)?;
+            heading.set_item("loiter", h.loiter)?;
             heading.set_item("climb", h.climb)?;
             heading.set_item("climb_rate", finite(h.climb_rate))?;
+            heading.set_item("astern", h.astern)?;
             out.set_item("heading", heading)?;
         }
     }

@@ -51,10 +51,11 @@ class SafetyFilter(SpecModel):
                                  "speed whose stopping distance, with its lag, fits the formation's lattice spacing less "
                                  "the separation kept (v²/2·braking + v·lag = d − separation − margin), none without a "
                                  "formation")
-    hold: bool | None = Field(None, description="for a vehicle that swims along its heading: once within the target's "
-                              "safe area of its goal it is commanded to rest there (it cannot hover in a crowd), or, if it "
-                              "cannot rest (a REMUS 100: its fins turn it only as it moves), to loiter on its slot of "
-                              "one ring about the goal (docs/safety.md); default: true for such a vehicle")
+    hold: bool | None = Field(None, description="for a vehicle that swims along its heading: it comes to rest about its "
+                              "goal, never faster over the ground than it can stop before the goal (it cannot hover in "
+                              "a crowd), or, if it cannot rest (a REMUS 100: its fins turn it only as it moves), loiters "
+                              "on its slot of one ring about the goal once within its safe area (docs/safety.md); "
+                              "default: true for such a vehicle")
     turn: float | None = Field(None, description="angle (rad) in [0, π/2] by which an AUV the filter blocks (more "
                                "than half of its wanted acceleration taken away) steers to its right instead, so "
                                "that a crowd that would lock becomes a roundabout; 0: never; default: π/2 for a "

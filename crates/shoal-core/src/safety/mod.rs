@@ -91,10 +91,11 @@ pub struct FilterSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cruise: Option<f64>,
     /// For a vehicle that swims along its heading: whether its command is shaped to come to rest near its
-    /// goal and stay (a torpedo cannot hover in a crowd): within the target's settling region, or half
-    /// its safe area, whichever is larger; on its way there no faster than it can stop by then. One that
-    /// cannot rest (its fins turn it only as it moves) loiters instead on its slot of a [`Ring`] once
-    /// within the safe area. Default false.
+    /// goal and stay (a torpedo cannot hover in a crowd): one that turns on the spot no faster over the
+    /// ground than it can stop before its goal, the law placing it about the goal; one that cannot rest
+    /// (its fins turn it only as it moves) loiters instead on its slot of a [`Ring`] once within the
+    /// safe area, or, where the ring does not fit, rests within the target's settling region or half
+    /// its safe area, whichever is larger. Default false.
     #[serde(default)]
     pub hold: bool,
 }
@@ -206,7 +207,8 @@ pub struct Own<const D: usize> {
     pub drift: Vector<D>,
     pub heading: f64,
     pub uncertainty: f64,
-    /// How far (m) it is from where it may rest near its goal (≤ 0: there).
+    /// How far (m) it is from where it must be able to stop near its goal (≤ 0: there): its goal for a
+    /// vehicle that turns on the spot, the edge of its resting region for one that cannot rest.
     pub rest: f64,
     /// The velocity over the ground (m/s) it loiters at, once arrived, when it cannot rest (see
     /// [`Ring`]); None: on its way, or a vehicle that can rest.
@@ -232,6 +234,18 @@ impl<const D: usize> Own<D> {
             h
         };
         (v, speed, course)
+    }
+
+    /// The angle (rad, in [0, π]) between its heading and the way the current comes from (in the
+    /// horizontal): what it must turn through to face the current; 0 in still water.
+    fn off_the_current(&self) -> f64 {
+        let (x, y) = (-self.drift.0[0], -self.drift.0[1]);
+        let r = x.hypot(y);
+        if r == 0.0 {
+            return 0.0;
+        }
+        let (sin, cos) = self.heading.sin_cos();
+        ((cos * x + sin * y) / r).clamp(-1.0, 1.0).acos()
     }
 
     /// The speed (m/s) of the velocity its command acts on along its heading: < 0 backing.
@@ -434,6 +448,13 @@ impl Filter {
     /// The AUV's stopping manoeuvre from velocity `v` (m/s, over the ground).
     fn stopping<const D: usize>(&self, v: Vector<D>) -> Stopping<D> {
         Stopping::new(v, self.braking, self.vehicle.lag)
+    }
+
+    /// Whether a vehicle that holds comes to rest wherever the law settles it, arriving no faster than
+    /// it can stop at its goal (one that turns on the spot), rather than at the edge of its resting
+    /// region (one that cannot rest, where its ring does not fit).
+    pub fn rests_anywhere(&self) -> bool {
+        self.vehicle.heading.is_some_and(|h| h.radius == 0.0)
     }
 
     /// The ring on which `count` vehicles that cannot rest loiter once arrived, in a safe area of radius
@@ -744,9 +765,9 @@ impl Filter {
         let turning = me.command.unit_or_zero() * me.p.norm() + me.drift;
         let both = (turning - ground).norm() > 1e-9 * (1.0 + ground.norm());
         // A vehicle that swims along its heading stops over the ground only once it faces the current:
-        // while it turns round (at most half a turn at its top turn rate) the water carries it on.
+        // while it turns from its heading to face it (at its top turn rate) the water carries it on.
         let adrift = match &self.vehicle.heading {
-            Some(h) if me.drift != Vector::ZERO => me.drift * (std::f64::consts::PI / h.turn_rate),
+            Some(h) if me.drift != Vector::ZERO => me.drift * (me.off_the_current() / h.turn_rate),
             _ => Vector::ZERO,
         };
         for o in obstacles {

@@ -61,21 +61,29 @@ pub(super) fn run<const D: usize>(
 }
 
 /// What an AUV's command acts on: the velocity it changes (m/s, through the water; None: the one it
-/// is seen moving at) and its heading (rad), and how far it is from where it may rest.
+/// is seen moving at) and its heading (rad), and how far it is from where it must be able to stop.
 #[derive(Clone, Copy)]
 pub(super) struct Command<const D: usize> {
     pub velocity: Option<Vector<D>>,
     pub heading: f64,
-    /// How far (m) it is from where it may rest near its goal.
+    /// How far (m) it is from where it must be able to stop near its goal (see [`resting`]).
     pub rest: f64,
     /// The velocity over the ground it loiters at, once arrived, when it cannot rest.
     pub loiter: Option<Vector<D>>,
 }
 
-/// How near its goal (m) a vehicle that holds may rest: within the target's settling region or half its
-/// safe area, whichever is larger.
-pub(super) fn resting_radius<const D: usize>(w: &World<D>) -> f64 {
-    w.law.settle_radius().max(0.5 * w.safe_radius)
+/// How far (m) from where it must be able to stop a vehicle that holds is, at distance `d` (m) from its
+/// goal: a vehicle that turns on the spot, its goal itself (the law places it about the goal, its
+/// neighbours pushing it in; braked to rest at the edge of a resting region, the first to arrive stayed
+/// there and the formation held the others outside the safe area); one that cannot rest (where its
+/// ring does not fit), the edge of the target's settling region or half its safe area, whichever is
+/// larger.
+pub(super) fn resting<const D: usize>(w: &World<D>, d: f64) -> f64 {
+    if w.filter.as_ref().is_some_and(|f| f.rests_anywhere()) {
+        d
+    } else {
+        d - w.law.settle_radius().max(0.5 * w.safe_radius)
+    }
 }
 
 /// The ring on which a swarm of `count` vehicles that cannot rest loiters once arrived (see [`Ring`]).
@@ -83,7 +91,7 @@ pub(super) fn ring<const D: usize>(w: &World<D>, count: usize) -> Option<Ring> {
     w.filter.as_ref()?.ring(count, w.safe_radius)
 }
 
-/// How far an AUV at `q` (m) is from where it may rest near its `goal`, and, with a `ring`, the
+/// How far an AUV at `q` (m) is from where it must be able to stop near its `goal` ([`resting`]), and, with a `ring`, the
 /// velocity it loiters at there: once within the safe area it flies its slot on the ring; on its way
 /// there it is not slowed to a rest (the distance is then +∞).
 pub(super) fn arrival<const D: usize>(
@@ -107,7 +115,7 @@ pub(super) fn arrival<const D: usize>(
             (0.0, Some(r.aim(goal, q, i, t, most)))
         }
         Some(_) => (f64::INFINITY, None),
-        None => (d - resting_radius(w), None),
+        None => (resting(w, d), None),
     }
 }
 
@@ -208,7 +216,7 @@ pub fn decide_one<const D: usize>(
         rest: if ring(w, 1 + neighbour_q.len()).is_some() {
             f64::INFINITY
         } else {
-            (q - w.law.target()).norm() - resting_radius(w)
+            resting(w, (q - w.law.target()).norm())
         },
         loiter: None,
     };
