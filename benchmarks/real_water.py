@@ -5,6 +5,7 @@ control law alone, on the same random worlds; and what the filter costs a REMUS 
     python benchmarks/real_water.py --seeds 10 --current-seeds 30 --sizes 5 10 20 50
     python benchmarks/real_water.py --cost-only
     python benchmarks/real_water.py --seeds 3 --first-seed 3 --sizes 5 10 --methods filter --current-seeds 0 --no-cost
+    python benchmarks/real_water.py --seeds 0 --current-seeds 30 --first-current-seed 1000 --no-cost
 
 **REMUS 100 fleets** (``paper-remus``'s vehicle, law and [guidance]; N AUVs at rest on a 7 m grid, a target
 250 m away in a random direction, its safe area derived from N, 2000 s):
@@ -22,8 +23,8 @@ Each world is flown three ways: ``filter`` (the scenario's [safety.filter], its 
 collided (metrics.json's ``success``); a collision is any pair or obstacle contact over a step's motion.
 Prints a Markdown table per group: worlds, success, runs with a collision, AUVs in, and for the filter how
 often it acts, in % of the AUV-steps flown: it changed the law's command, and it relaxed its neighbour (or
-all) constraints. ``--first-seed``, ``--kinds`` and ``--no-cost`` fly other seeds, one kind of world, and
-skip the cost.
+all) constraints. ``--first-seed`` (``--first-current-seed``), ``--kinds`` and ``--no-cost`` fly other REMUS
+(current) seeds, one kind of world, and skip the cost.
 
 **Cost**: a REMUS fleet of 10^3 on a 7 m grid, the paper's law, flown for a few steps with and without the
 filter, one run of each in turn in the same process, five times: the median of the five ratios of the wall
@@ -187,6 +188,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=3, help="REMUS worlds per kind and size")
     parser.add_argument("--current-seeds", type=int, default=10, help="current worlds per vehicle")
+    parser.add_argument("--first-current-seed", type=int, default=0, help="the current worlds' first seed")
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 50])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     parser.add_argument("--first-seed", type=int, default=0, help="the REMUS worlds' first seed")
@@ -197,7 +199,7 @@ def main() -> None:
     if not args.cost_only:
         rows: dict = defaultdict(list)
         for vehicle in VEHICLES:
-            for seed in range(args.current_seeds):
+            for seed in range(args.first_current_seed, args.first_current_seed + args.current_seeds):
                 for method in args.methods:
                     m = flown(current_world(vehicle, seed), method)
                     report_failures(f"{vehicle} in a current, seed {seed}, {method}", m)
