@@ -29,7 +29,11 @@ time (always in straits and surveys), ``narrow = "column"``. A world succeeds wh
 reference finishes its waypoints (and, in a survey, at least 95 % of the area is covered) and nothing
 stalls; a world refused when read (exit 2: no way the formation can fly) is counted apart with its
 reason. It prints one line per world that did not succeed, with the stalls' causes, then per kind and
-setting the counts.
+setting the counts. ``--shape`` flies every world but a survey in one shape.
+
+With ``--defaults`` each world leaves out what a new scenario file may leave out: the duration and the time
+step (derived / 0.02 s) and the target's safe radius, a column is given no ``narrow`` (it is its own narrow
+shape), and a world succeeds when the run says it did (metrics.json's ``success``).
 """
 
 from __future__ import annotations
@@ -194,10 +198,19 @@ def succeeded(m: dict) -> bool:
             and (covered is None or covered >= 0.95))
 
 
-def fly(job: tuple[int, str, dict, dict, bool, bool]) -> tuple[int, str, bool, str, dict | None, str]:
+def at_defaults(data: dict) -> dict:
+    """A world's data with what a new scenario file may leave out left out (see the module's text)."""
+    d = dict(data, integrator={"record_every": data["integrator"]["record_every"]},
+             target={"position": data["target"]["position"]})
+    if d["formation"]["shape"] == "column":
+        d["formation"] = {k: v for k, v in d["formation"].items() if k != "narrow"}
+    return d
+
+
+def fly(job: tuple[int, str, dict, dict, bool, bool, bool]) -> tuple[int, str, bool, str, dict | None, str]:
     """One world with or without the filter: (world, kind, safety, status, metrics, line to print)."""
-    w, kind, data, drawn, safety, without_guidance = job
-    d = dict(data)
+    w, kind, data, drawn, safety, without_guidance, defaults = job
+    d = at_defaults(data) if defaults else dict(data)
     if without_guidance:
         d.pop("guidance")
     if safety:
@@ -210,14 +223,14 @@ def fly(job: tuple[int, str, dict, dict, bool, bool]) -> tuple[int, str, bool, s
             return w, kind, safety, "skipped", None, ""
         return w, kind, safety, "refused", None, f"{label}: refused: {e}"
     m = shoal.simulate(scenario).metrics
-    if succeeded(m):
+    if (m["success"] if defaults else succeeded(m)):
         return w, kind, safety, "success", m, ""
     cov = m.get("coverage_fraction")
     events = []
     for e in m["collision_events"][:3]:
         who = f"AUVs {e['auvs']}" if e["kind"] == "auvs" else f"AUV {e['auv']} obstacle {e['obstacle']}"
         events.append(f"{who} at {e['t_s']:.0f} s ({e['position_m'][0]:.0f}, {e['position_m'][1]:.0f})")
-    line = (f"{label}: {m['outcome']}, {m['collisions']} collisions {events}, finished {m['formation_finished']}"
+    line = (f"{label}: {m['outcome']}, {m['collisions']} collisions {events}, finished {m['formation_finished']} in {m['duration_s']:.0f} s"
             f"{'' if cov is None else f', coverage {cov:.1%}'}, slot error RMS {m['slot_error_rms_m']:.1f} m, "
             f"reshapes {[(round(t), s) for t, s in m['reshapes']][:4]}, "
             f"stalls {[s['cause'] for s in m['stall_events']][:2]}")
@@ -231,8 +244,11 @@ def world_trial(args: argparse.Namespace) -> None:
     for w in range(args.worlds):
         kind = kinds[w % len(kinds)]
         data, drawn = random_world(rng, kind, args.vehicle)  # drawn in turn, so a world is the same alone
+        if args.shape and kind != "survey":  # every world's own draws kept, then its shape replaced
+            data["formation"] = {k: v for k, v in data["formation"].items() if k != "slots"} | {"shape": args.shape}
+            drawn["shape"] = args.shape
         if args.only is None or w in args.only:
-            jobs += [(w, kind, data, drawn, safety, args.without_guidance) for safety in (False, True)]
+            jobs += [(w, kind, data, drawn, safety, args.without_guidance, args.defaults) for safety in (False, True)]
     counts: dict[tuple[str, bool], collections.Counter] = collections.defaultdict(collections.Counter)
     with multiprocessing.Pool(args.jobs) as pool:
         for w, kind, safety, status, m, line in pool.imap_unordered(fly, jobs):
@@ -267,6 +283,10 @@ def main() -> None:
     parser.add_argument("--without-guidance", action="store_true", help="the random worlds flown without [guidance]")
     parser.add_argument("--vehicle", choices=("double_integrator", "remus100"), default="double_integrator")
     parser.add_argument("--jobs", type=int, default=1, help="runs flown at once")
+    parser.add_argument("--defaults", action="store_true", help="the random worlds with the duration, time step "
+                        "and safe radius left out, judged by the run's own success")
+    parser.add_argument("--shape", choices=("line_abreast", "column", "wedge", "circle", "grid"), default=None,
+                        help="every world but a survey flown in this shape")
     parser.add_argument("--only", type=int, nargs="+", default=None, help="fly only these worlds (of --worlds)")
     args = parser.parse_args()
     if args.worlds:

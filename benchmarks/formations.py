@@ -13,6 +13,10 @@ RMS and largest slot errors, the time in formation and the share that finished t
 With `--vehicle remus100` the swarm is REMUS 100 AUVs (docs/vehicles.md) at the formation's default
 speed for them (docs/formations.md, "REMUS 100 vehicles"), 6000 s; a world succeeds when no AUV
 collides, the pattern is finished and at least 95 % of the area is covered.
+
+With `--defaults` each world leaves out what a new scenario file may leave out: the duration and the
+time step (derived / 0.02 s), the formation's speed and the target's safe radius, and a world succeeds
+when the run says it did (metrics.json's `success`).
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ def random_area(rng: np.random.Generator, centre: np.ndarray) -> list[list[float
     return [[float(centre[0] + r * np.cos(a)), float(centre[1] + r * np.sin(a))] for a, r in zip(angles, radii)]
 
 
-def world(rng: np.random.Generator, safety: bool, vehicle: str = "double_integrator") -> shoal.Scenario:
+def world(rng: np.random.Generator, safety: bool, vehicle: str = "double_integrator",
+          defaults: bool = False) -> shoal.Scenario:
     n = int(rng.integers(3, 9))
     spacing = float(rng.uniform(8.0, 14.0))
     swath = spacing * float(rng.uniform(1.0, 1.4))
@@ -59,6 +64,10 @@ def world(rng: np.random.Generator, safety: bool, vehicle: str = "double_integra
         data["integrator"]["duration"] = 6000.0
     if safety:
         data["safety"] = {"filter": {}}
+    if defaults:
+        data["integrator"] = {"record_every": 100}
+        data["target"].pop("safe_radius")
+        data["formation"].pop("speed", None)
     return shoal.Scenario.from_dict(data)
 
 
@@ -67,7 +76,10 @@ def main() -> None:
     parser.add_argument("--worlds", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--vehicle", choices=("double_integrator", "remus100"), default="double_integrator")
+    parser.add_argument("--defaults", action="store_true", help="the duration, time step and speed left out; "
+                        "judged by the run's own success")
     args = parser.parse_args()
+    succeeded = (lambda m: m["success"]) if args.defaults else judged
     print("| setting | worlds | no collision | coverage mean | coverage worst | gaps (mean) | slot error RMS (m, mean) "
           "| slot error max (m, worst) | slot error max (m, median) | time in formation | finished | success |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -76,7 +88,7 @@ def main() -> None:
         rows = []
         for _ in range(args.worlds):
             try:
-                scenario = world(rng, safety, args.vehicle)
+                scenario = world(rng, safety, args.vehicle, args.defaults)
             except shoal.ScenarioError as e:  # a start inside a disc
                 print(f"skipped: {e}")
                 continue
@@ -96,7 +108,7 @@ def main() -> None:
               f"| {np.mean([succeeded(m) for m in rows]):.0%} |")
 
 
-def succeeded(m: dict) -> bool:
+def judged(m: dict) -> bool:
     return m["collisions"] == 0 and m["formation_finished"] and m["coverage_fraction"] >= 0.95
 
 

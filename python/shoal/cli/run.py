@@ -75,6 +75,29 @@ def stall_lines(runs: list[Run]) -> list[str]:
     return lines
 
 
+def formation_lines(runs: list[Run]) -> list[str]:
+    """Why a formation's run did not succeed where it did not collide: its route unfinished when the run
+    ended (with the time the route takes), or its survey short of the coverage a success asks."""
+    from shoal.running.metrics import COVERAGE_REQUIRED
+
+    lines = []
+    for run in runs:
+        m = run.metrics
+        if "formation_finished" not in m or m["outcome"] in ("success", "collision") or "diverged" in m:
+            continue
+        if not m["formation_finished"]:
+            length, speed = run.scenario.formation_route()
+            lines.append(f"{run.name}: the formation's route was not finished when the run ended at "
+                         f"{m['duration_s']:.0f} s (integrator.duration); the route is about {length:.0f} m, "
+                         f"{length / speed:.0f} s at its {speed:.2f} m/s, and Shoal derives "
+                         f"{run.scenario.formation_time():.0f} s for it when integrator.duration is left out")
+        elif (covered := m.get("coverage_fraction")) is not None and covered < COVERAGE_REQUIRED:
+            lines.append(f"{run.name}: the survey saw {covered:.1%} of its area, short of the "
+                         f"{COVERAGE_REQUIRED:.0%} a success asks ({m['gaps']} gaps, the largest "
+                         f"{m['largest_gap_m2']:.0f} m²)")
+    return lines
+
+
 def _or(value, default):
     return default if value is None else value
 
@@ -187,6 +210,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
     console.print(summary_table(runs))
     for line in stall_lines(runs):
         console.print(f"[red]stalled[/red] {escape(line)}", highlight=False)
+    for line in formation_lines(runs):
+        console.print(f"[red]unfinished[/red] {escape(line)}", highlight=False)
     if diverged:
         raise diverged[0]
     return 0

@@ -85,14 +85,28 @@ def stall_summary(raw: dict[str, Any], inside: list[bool]) -> dict[str, Any]:
     return {"stalled": stalled, "stall_events": events}
 
 
+#: The share of a survey's area a formation's run must cover to succeed (docs/formations.md).
+COVERAGE_REQUIRED = 0.95
+
+
+def formation_done(metrics: dict[str, Any]) -> bool:
+    """Whether a formation did what it was given: its reference point finished its route and, with a
+    survey, at least :data:`COVERAGE_REQUIRED` of the area was seen (True without a formation)."""
+    if "formation_finished" not in metrics:
+        return True
+    covered = metrics.get("coverage_fraction")
+    return metrics["formation_finished"] and (covered is None or covered >= COVERAGE_REQUIRED)
+
+
 def outcome_of(metrics: dict[str, Any]) -> str:
-    """What a run came to, in one word: ``success`` (every AUV in its safe area at the end, no collision),
+    """What a run came to, in one word: ``success`` (every AUV in its safe area at the end, no collision and,
+    with a formation, its route finished and a survey's area covered, :func:`formation_done`),
     ``collision``, ``stalled`` (AUVs out of their safe areas made no progress over the stall window at the
     end, whether or not they had arrived before), or ``unfinished`` (the run ended with AUVs still on
     their way)."""
     if metrics["collisions"]:
         return "collision"
-    if metrics["all_in_at_end"]:
+    if metrics["success"]:
         return "success"
     return "stalled" if metrics["stalled"] else "unfinished"
 
@@ -147,7 +161,9 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
       an AUV closer to an obstacle surface than the required clearance (``collisions_with_obstacles``),
       each counted when it starts; ``collision_events``, the first 100 with who (``auvs`` or ``auv`` and
       ``obstacle``), when (``t_s``), where (``position_m``) and how close; ``safe``: no collision;
-      ``success``: every AUV in its safe area at the end (so none stalled) and the run was safe. With the
+      ``success``: every AUV in its safe area at the end (so none stalled), the run was safe and, with
+      ``[formation]``, its route finished and at least 95 % of a survey's area covered (the AUVs' safe
+      areas then are about their slots at the end, docs/formations.md). With the
       safety filter, ``filter``: the AUV-steps at which it changed the control (``adjusted_steps``) and at
       which its program could not hold every constraint (``neighbours_relaxed_steps``,
       ``all_relaxed_steps``).
@@ -229,7 +245,7 @@ def summarize(scenario: Scenario, raw: dict[str, Any]) -> dict[str, Any]:
         **formation,
         **safety,
         "safe": safety["collisions"] == 0,
-        "success": all(inside) and safety["collisions"] == 0,
+        "success": all(inside) and safety["collisions"] == 0 and formation_done(formation),
         **stalls,
         **quality_summary(raw),
     }

@@ -22,7 +22,10 @@ ring); everything else has a default:
     at the law's cruise speed, to cover that distance and the approach distance within which the pull
     weakens (the conic attraction's force peak ρ*, 150 m in R1), rounded up to 10 s. The cruise speed is
     the law's terminal speed f*/c (the attraction's far-field force over the damping: 4.8 m/s in R1), or
-    ORCA's preferred speed, capped by the vehicle's top speed.
+    ORCA's preferred speed, capped by the vehicle's top speed. With ``[formation]`` the AUVs follow its
+    reference point instead: :data:`ROUTE_FACTOR` times the time its route takes at the formation's
+    cruising speed v₀ (the legs from the swarm's centroid through the waypoints and the survey's lawnmower
+    with its turns, shoal.spec.formation_route), plus :data:`FORMING_TIME`, rounded up to 10 s.
 """
 
 from __future__ import annotations
@@ -45,6 +48,11 @@ SPACING_WITHOUT_FORMATION = 7.0
 #: How many times the straight run at cruise speed a derived duration allows (detours round obstacles,
 #: the start from rest, the crowd at the target).
 DURATION_FACTOR = 4.0
+#: How many times its route's length over its cruising speed a formation's derived duration allows (the
+#: reference slows for its slots' errors and in turns, a planned leg bends round obstacles).
+ROUTE_FACTOR = 1.5
+#: Time (s) a formation's derived duration adds for its AUVs to form at the start and settle at the end.
+FORMING_TIME = 120.0
 
 
 @functools.cache
@@ -148,3 +156,8 @@ def cruise(terms: list[Any], v_max: float | None) -> tuple[float, float] | None:
 def duration(distance: float, speed: float, approach: float) -> float:
     """The derived duration (s) for the farthest AUV ``distance`` m from its goal (see the module's text)."""
     return 10.0 * math.ceil(DURATION_FACTOR * (distance + approach) / speed / 10.0)
+
+
+def formation_duration(length: float, speed: float) -> float:
+    """The derived duration (s) of a formation whose route is ``length`` m at ``speed`` m/s (see the module's text)."""
+    return 10.0 * math.ceil((ROUTE_FACTOR * length / speed + FORMING_TIME) / 10.0)

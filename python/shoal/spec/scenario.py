@@ -31,7 +31,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 from shoal._core import ParameterError, World, check_environment, schema, vehicle_capability
 from shoal.errors import DockedWarning, ScenarioError, UnknownKey, did_you_mean
 from shoal.extras import MissingExtra
-from shoal.spec import defaults
+from shoal.spec import defaults, formation_route
 from shoal.spec.acoustic import Acoustic
 from shoal.spec.currents import Current
 from shoal.spec.environment import Environment
@@ -355,10 +355,26 @@ class Scenario(SpecModel):
                 top = self.vehicle_limits[1] if self.integrator.v_max is None else self.integrator.v_max
             except (ValueError, ParameterError):  # bad positions or vehicle: check() names them
                 return out
+            if self.formation is not None:
+                out["integrator.duration"] = self.formation_time(q)
+                return out
             cruise = defaults.cruise(self.controller.terms, top)
             if cruise is not None and math.isfinite(farthest):
                 out["integrator.duration"] = defaults.duration(farthest, *cruise)
         return out
+
+    def formation_route(self, q: np.ndarray | None = None) -> tuple[float, float]:
+        """(length in m, cruising speed in m/s) of this scenario's formation's route, estimated
+        (shoal.spec.formation_route), from the swarm's start ``q`` (m; none: its initial positions)."""
+        assert self.formation is not None
+        if q is None:
+            q = self.agents.initial_positions(self.dim, self.seed)
+        return formation_route.route_length(self.formation, np.mean(q, axis=0), self.target.position, len(q),
+                                            self.vehicle_capability)
+
+    def formation_time(self, q: np.ndarray | None = None) -> float:
+        """The duration (s) Shoal derives for this scenario's formation (shoal.spec.defaults)."""
+        return defaults.formation_duration(*self.formation_route(q))
 
     def with_changes(self, **changes: Any) -> Scenario:
         """A copy with dotted keys replaced, e.g. ``with_changes(**{"obstacles[0].radius": 10.0})``;

@@ -3,13 +3,13 @@
 //! planned by the guidance planner ([`crate::planning::Plan`]) among the obstacles that do not move,
 //! pulled taut, and its corners become waypoints of their own.
 //!
-//! A leg is planned twice. **Wide**: the reference point keeps ρ + s/2 + c from every obstacle (ρ the
-//! farthest slot of every shape it is given, s the spacing, c the guidance's clearance), so each slot
-//! keeps s/2 + c however the frame turns: the margin the narrow rule asks of a shape that fits.
-//! **Narrow** (with `narrow`): the reference keeps only the narrow shape's half-width across its way
-//! (and its layers' half-height) plus s/2 + c, and the narrow rule takes that shape where the way is too
-//! narrow for the one in force. The wide way is flown unless it does not exist or is longer than the
-//! narrow one by more than [`reshape_allowance`]. A leg with neither is flown on the reference point's
+//! A leg is planned twice. **Wide**: the reference point keeps w + s/2 + c from every obstacle (w the
+//! largest half-width across the way, and half-height of layers, of every shape it is given, s the
+//! spacing, c the guidance's clearance), so each slot keeps s/2 + c beside the way: the margin the
+//! narrow rule asks of a shape that fits (a column's half-width is 0, not its length: it passes where
+//! its head does). **Narrow** (with `narrow`): the same for the narrow shape, and the narrow rule takes
+//! that shape where the way is too narrow for the one in force. The wide way is flown unless it does
+//! not exist or is longer than the narrow one by more than [`reshape_allowance`]. A leg with neither is flown on the reference point's
 //! own way (the guidance's clearance c) only where an end of it (the start, or a waypoint) is itself
 //! nearer an obstacle than those plans keep, so the formation forms or ends beside it; otherwise a
 //! passage on it is too narrow for the shape and the leg is refused, naming it (and `narrow`, if not
@@ -70,18 +70,17 @@ pub fn route<const D: usize>(
         shapes.push(layout(r.shape, s, None));
         spacing = spacing.max(s);
     }
-    let far = |o: &[Vector<D>], across: bool| {
+    // The half-width (m) across the way (with layers, and half-height): the farthest slot off it.
+    let across = |o: &[Vector<D>]| {
         o.iter()
             .map(|v| {
                 let mut w = *v;
-                if across {
-                    w.0[0] = 0.0;
-                }
+                w.0[0] = 0.0;
                 w.norm()
             })
             .fold(0.0, f64::max)
     };
-    let wide = shapes.iter().map(|o| far(o, false)).fold(0.0, f64::max);
+    let wide = shapes.iter().map(|o| across(o)).fold(0.0, f64::max);
     let narrow = spec.narrow.map(|shape| layout(shape, spacing, None));
     let room = 0.5 * spacing + guidance.clearance;
     let wide_spec = GuidanceSpec {
@@ -89,7 +88,7 @@ pub fn route<const D: usize>(
         ..guidance.clone()
     };
     let narrow_spec = narrow.as_ref().map(|o| GuidanceSpec {
-        clearance: far(o, true) + room,
+        clearance: across(o) + room,
         ..guidance.clone()
     });
     let mut points = vec![start];
@@ -149,7 +148,7 @@ pub fn route<const D: usize>(
                     ),
                     (Ok(_), false, None) => format!(
                         "has no way from {} that keeps every slot of the formation's {} ({:.1} m from \
-                         its reference point to its farthest slot) {:.1} m (s/2 and the guidance's \
+                         its reference point across its way) {:.1} m (s/2 and the guidance's \
                          clearance) from every obstacle: give `narrow` (\"column\") to pass narrow \
                          places in another shape, or a smaller spacing",
                         at(from),

@@ -30,7 +30,9 @@ pub(super) fn run<const D: usize>(
                 &s.obstacles,
             )
             .expect("slots assigned at the start are assigned again");
-        if assigned {
+        // A formation that flies on past its end (a torpedo's) ends where its slots are: its AUVs'
+        // arrival, and whether they are in at the end, is measured at them as they move.
+        if assigned || law.flies_on() {
             f.final_slots(law.spec.leader, &mut s.goals);
         }
     }
