@@ -50,7 +50,7 @@ SPACING_WITHOUT_FORMATION = 7.0
 DURATION_FACTOR = 4.0
 #: How many times its route's length over its cruising speed a formation's derived duration allows (the
 #: reference slows for its slots' errors and in turns, a planned leg bends round obstacles).
-ROUTE_FACTOR = 1.5
+ROUTE_FACTOR = 2.0
 #: Time (s) a formation's derived duration adds for its AUVs to form at the start and settle at the end.
 FORMING_TIME = 120.0
 

@@ -85,7 +85,7 @@ def lawnmower_length(area: list[list[float]], angle: float | None, swath: float,
         join = 2.0 * math.pi * turn + pass_
     else:
         join = 0.5 * math.pi * max(pass_, 2.0 * turn)
-    return sum(lines) + join * max(0, len(lines) - 1), p.mean(axis=0).tolist()
+    return float(sum(lines) + join * max(0, len(lines) - 1)), p.mean(axis=0).tolist()
 
 
 def route_length(formation: Any, start: np.ndarray, target: list[float], n: int,
