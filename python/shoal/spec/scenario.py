@@ -208,13 +208,13 @@ class ControllerSpec(SpecModel):
     escape: Escape | None = Field(None, description="see shoal.spec.escape: stall detection and escape from local minima; none: off")
 
 
-
 def _stable_dt(c: float, k: float) -> float:
     """The largest dt (s) for which the semi-implicit Euler step of ẍ = −k·x − c·ẋ (k in 1/s², c in 1/s)
     is stable: c·dt < 2 and k·dt² + 2c·dt < 4 (Jury's test)."""
     by_damping = 2.0 / c if c > 0 else math.inf
     by_stiffness = (math.sqrt(c * c + 4.0 * k) - c) / k if k > 0 else math.inf
     return min(by_damping, by_stiffness)
+
 
 class Scenario(SpecModel):
     """One experiment. ``Scenario.load("paper")`` reads a built-in; ``Scenario.load("my.toml")`` a file."""
@@ -739,8 +739,8 @@ class Scenario(SpecModel):
         naming the gain that sets the bound. The formation's term is nonlinear and bounded, so a dt
         beyond the same test on a pair's relative motion, at the stiffest distance within its range,
         makes pairs overshoot their spacing and fly apart or oscillate rather than diverge: warned
-        (:class:`StepWarning`), not refused. (The obstacles' terms have no bound that does not depend on the state; the engine's
-        numeric guard stops a run they make diverge.)"""
+        (:class:`StepWarning`), not refused. (The obstacles' terms have no bound that does not depend on
+        the state; the engine's numeric guard stops a run they make diverge.)"""
         dt = self.integrator.dt
         terms = self.controller.terms
         damping = [(f"controller.terms[{k}].c2_gamma", t.c2_gamma) for k, t in enumerate(terms) if t.type in ("damping", "gamma_agent")]
