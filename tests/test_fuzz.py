@@ -19,6 +19,7 @@ import resource
 import subprocess
 import sys
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,7 @@ from hypothesis import strategies as st
 
 from shoal import Scenario, ScenarioError
 from shoal.cli import BAD_INPUT, DIVERGED, main
-from shoal.errors import RunDiverged
+from shoal.errors import RunDiverged, StepWarning
 from shoal.running.driver import simulate
 from shoal.spec.keys import dotted_keys, get_key
 from shoal.spec.limits import MAX_RUNS
@@ -141,7 +142,16 @@ def finite_tree(value: Any) -> bool:
 
 def check_scenario(data: dict[str, Any]) -> str:
     """The contract for scenario data, in process: accepted and flown (shortened) with finite outputs or
-    a divergence the engine names, or refused with a ScenarioError naming the source. Returns which."""
+    a divergence the engine names, or refused with a ScenarioError naming the source. Returns which. A
+    step too coarse for the formation is said (a StepWarning naming the source) and the run flies."""
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", StepWarning)
+        verdict = _check_scenario(data)
+    assert all(str(w.message).startswith("fuzz.toml") for w in said if issubclass(w.category, StepWarning)), said
+    return verdict
+
+
+def _check_scenario(data: dict[str, Any]) -> str:
     try:
         scenario = Scenario.from_dict(data, source="fuzz.toml")
     except ScenarioError as e:
