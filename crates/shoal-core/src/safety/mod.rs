@@ -216,15 +216,20 @@ pub struct Own<const D: usize> {
 }
 
 impl<const D: usize> Own<D> {
-    /// Its velocity the command acts on over the ground (m/s), that velocity's speed (m/s) and its
-    /// course (a unit vector; along its heading at rest, where a torpedo is pointed).
-    fn course(&self) -> (Vector<D>, f64, Vector<D>) {
+    /// The speed (m/s) over the ground of the velocity its command acts on, and its course (a unit
+    /// vector; along its heading at rest, where a torpedo is pointed).
+    fn course(&self) -> (f64, Vector<D>) {
         // In a current its speed and course are over the ground.
         let v = if self.drift == Vector::ZERO {
             self.command
         } else {
             self.command + self.drift
         };
+        self.speed_and_course(v)
+    }
+
+    /// The speed (m/s) and course (a unit vector; along its heading at rest) of velocity `v`.
+    fn speed_and_course(&self, v: Vector<D>) -> (f64, Vector<D>) {
         let speed = v.norm();
         let course = if speed > 0.0 {
             v * (1.0 / speed)
@@ -233,7 +238,7 @@ impl<const D: usize> Own<D> {
             (h.0[0], h.0[1]) = (self.heading.cos(), self.heading.sin());
             h
         };
-        (v, speed, course)
+        (speed, course)
     }
 
     /// Its velocity the command acts on through the water: that velocity's speed (m/s) and course (a
@@ -241,15 +246,7 @@ impl<const D: usize> Own<D> {
     /// way is reckoned here, not over the ground: one at rest in a current drifts with it, pointed
     /// wherever it is pointed.
     fn through_water(&self) -> (f64, Vector<D>) {
-        let speed = self.command.norm();
-        let course = if speed > 0.0 {
-            self.command * (1.0 / speed)
-        } else {
-            let mut h = Vector::ZERO;
-            (h.0[0], h.0[1]) = (self.heading.cos(), self.heading.sin());
-            h
-        };
-        (speed, course)
+        self.speed_and_course(self.command)
     }
 
     /// The angle (rad, in [0, π]) between its heading and the way the current comes from (in the
@@ -945,7 +942,7 @@ impl Filter {
             return wanted;
         }
         // In a current its speed, its course and its rest are over the ground.
-        let (v, speed, course) = me.course();
+        let (speed, course) = me.course();
         let holding = self.hold && me.rest <= 0.0;
         let top = if self.hold {
             self.cruise
@@ -958,20 +955,14 @@ impl Filter {
         }
         if let Some(aim) = me.loiter {
             // Loitering: it keeps its speed at the ring's along its course (never losing steerage way)
-            // and turns toward the ring's flow. Its fins steer it through the water: in a current its
-            // speed, course and steerage way are reckoned there (the ring's velocity less the current).
+            // and turns toward the ring's flow. Its fins steer it through the water: its speed, course
+            // and steerage way are reckoned there (in a current, the ring's velocity less the current).
             let floor = self.vehicle.heading.map_or(0.0, |h| h.loiter);
-            if me.drift != Vector::ZERO {
-                let (speed, course) = me.through_water();
-                let (aim, v) = (aim - me.drift, me.command);
-                let turn = aim - v;
-                let across = turn - course * turn.dot(course);
-                return (course * (aim.norm().max(floor) - speed) + across) * self.gain;
-            }
-            let turn = aim - v;
+            let (speed, course) = me.through_water();
+            let aim = aim - me.drift;
+            let turn = aim - me.command;
             let across = turn - course * turn.dot(course);
-            let ring_speed = aim.norm().max(floor);
-            return (course * (ring_speed - speed) + across) * self.gain;
+            return (course * (aim.norm().max(floor) - speed) + across) * self.gain;
         }
         let along = wanted.dot(course);
         if holding {
