@@ -37,7 +37,7 @@ pub(super) fn run<const D: usize>(
     let (heading, body) = (&s.heading, &s.body);
     // With drifting navigation the filter reckons from each AUV's estimate.
     let s_nav_free = s.navigation.is_none();
-    // A REMUS's neighbours are reckoned along their references' headings too (see `seen_turning`).
+    // A REMUS's neighbours are reckoned along their references' headings too (see `Percepts::seen`).
     let turning: &[Vector<D>] = if s_nav_free && matches!(w.vehicle, Vehicle::Remus100(_)) {
         command
     } else {
@@ -200,7 +200,7 @@ pub(super) fn one<const D: usize>(
         .near(me.q)
         .iter()
         .map(|&k| &obstacles[k as usize]);
-    let neighbours = seen.seen_turning(i, turning).map(|j| water.over_ground(j));
+    let neighbours = seen.seen(i, turning).map(|j| water.over_ground(j));
     filter.filter(&me, wanted, neighbours, near, constraints)
 }
 

@@ -191,30 +191,12 @@ impl<'a, const D: usize> Percepts<'a, D> {
         self.uncertainty.map_or(0.0, |b| b[i])
     }
 
-    /// AUV i's neighbours as the safety filter sees them.
-    pub fn seen(&self, i: usize) -> impl Iterator<Item = Seen<D>> + '_ {
-        let (listed, heard): (&[u32], &[Seen<D>]) = match &self.neighbours {
-            Known::Lists { lists, .. } => (lists.of(i), &[]),
-            Known::Heard(heard) => (&[], &heard.seen[heard.range(i)]),
-        };
-        let listed = listed.iter().map(move |&j| Seen {
-            q: self.q[j as usize],
-            p: self.p[j as usize],
-            uncertainty: self.uncertainty(j as usize),
-        });
-        listed.chain(heard.iter().copied())
-    }
-
-    /// As [`Self::seen`], each listed neighbour j also as it moves along its guidance's heading at its
-    /// own speed (`commanded[j]`, a REMUS's reference velocity, m/s, which its hull is still turning
-    /// to) where that differs: the pair's barriers then hold for every course either of the two may
-    /// take between hull and reference, the same in both AUVs' programs. None `commanded` (empty):
-    /// as [`Self::seen`]; a neighbour heard keeps what was heard of it.
-    pub fn seen_turning(
-        &self,
-        i: usize,
-        commanded: &'a [Vector<D>],
-    ) -> impl Iterator<Item = Seen<D>> + '_ {
+    /// AUV i's neighbours as the safety filter sees them; each listed neighbour j also as it moves along
+    /// its guidance's heading at its own speed (`commanded[j]`, a REMUS's reference velocity, m/s, which
+    /// its hull is still turning to) where that differs: the pair's barriers then hold for every course
+    /// either of the two may take between hull and reference, the same in both AUVs' programs. With no
+    /// `commanded` (empty), each once as it moves; a neighbour heard keeps what was heard of it.
+    pub fn seen(&self, i: usize, commanded: &'a [Vector<D>]) -> impl Iterator<Item = Seen<D>> + '_ {
         let (listed, heard): (&[u32], &[Seen<D>]) = match &self.neighbours {
             Known::Lists { lists, .. } => (lists.of(i), &[]),
             Known::Heard(heard) => (&[], &heard.seen[heard.range(i)]),
@@ -250,17 +232,13 @@ mod tests {
         let commanded = [Vector([1.0, 0.0]), Vector([-0.5, 0.0]), Vector([0.9, 0.0])];
         let lists = Neighbours::brute_force(&q, 10.0);
         let seen = Percepts::truth(&q, &p, &lists, None);
-        let got: Vec<_> = seen
-            .seen_turning(0, &commanded)
-            .map(|s| (s.q, s.p))
-            .collect();
+        let got: Vec<_> = seen.seen(0, &commanded).map(|s| (s.q, s.p)).collect();
         // AUV 1 along its hull and along its reference's heading at its own speed; AUV 2 once.
         assert_eq!(
             got,
             [(q[1], p[1]), (q[1], Vector([-0.8, 0.0])), (q[2], p[2])]
         );
-        let plain: Vec<_> = seen.seen_turning(0, &[]).map(|s| (s.q, s.p)).collect();
-        let seen_alone: Vec<_> = seen.seen(0).map(|s| (s.q, s.p)).collect();
-        assert_eq!(plain, seen_alone);
+        let plain: Vec<_> = seen.seen(0, &[]).map(|s| (s.q, s.p)).collect();
+        assert_eq!(plain, [(q[1], p[1]), (q[2], p[2])]);
     }
 }
