@@ -24,7 +24,7 @@ from rich.console import Console
 from shoal.extras import require
 from shoal.errors import ScenarioError
 from shoal.spec.limits import check_threads
-from shoal.files import sync_folder, write_text
+from shoal.files import clean_partials, sync_folder, write_text
 from shoal.progress import showing, task
 from shoal.studies.sweep.report import write_report
 from shoal.studies.sweep.results import _clean_partials, _locked, claim, read_table, results_dir, write_row
@@ -241,6 +241,7 @@ def _run_all(sweep: Sweep, out: Path, todo: list[RunSpec], outcome: Outcome, con
     schema = sweep.schema()
     client, cluster = connection if connection is not None else _connect(None, workers, console)
     pending: dict[Any, list[RunSpec]] = {}
+    killed = False
     try:
         _check_workers(client, console)
         nthreads = max(1, sum(client.nthreads().values()))
@@ -311,6 +312,7 @@ def _run_all(sweep: Sweep, out: Path, todo: list[RunSpec], outcome: Outcome, con
         if cluster is not None:  # Ctrl-C: the runs in flight are lost anyway (a re-run resumes them)
             logging.disable(logging.CRITICAL)  # not the scheduler's account of the connections it then loses
             _kill_workers(cluster)
+            killed = True
         raise
     finally:
         for future in pending:
@@ -318,6 +320,8 @@ def _run_all(sweep: Sweep, out: Path, todo: list[RunSpec], outcome: Outcome, con
         client.close()
         if cluster is not None:
             cluster.close()
+            if killed:  # a worker killed while it wrote a result left its temporary file: it is dead now
+                clean_partials(results_dir(out))
         logging.disable(logging.NOTSET)
         sync_folder(results_dir(out))
 
